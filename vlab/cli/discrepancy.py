@@ -14,8 +14,8 @@ import sys
 
 from vlab.core.errors import ScenarioError
 
-__all__ = ["COMMAND", "HELP", "add_arguments", "handle", "settings_from_scenario",
-           "twin_from_scenario"]
+__all__ = ["COMMAND", "HELP", "RIG_WORKFLOWS", "add_arguments", "handle",
+           "settings_from_scenario", "twin_from_scenario"]
 
 COMMAND = "discrepancy"
 HELP = "find the effects missing from the twin, from a lab record (issue 8)"
@@ -36,7 +36,8 @@ def twin_from_scenario(sc):
 
     config = sc.get("rig.config", "discrepancy_rig")
     if config != "discrepancy_rig":
-        raise ScenarioError("rig.config", config, "vlab discrepancy supports discrepancy_rig")
+        raise ScenarioError("rig.config", config, "the carriage twin needs discrepancy_rig "
+                            "(other rigs: set discrepancy.twin)")
     base = {k: sc.get(f"rig.{k}") for k in RIG_KEYS if sc.get(f"rig.{k}") is not None}
     discrepancy_rig(**base)  # validates, naming rig.<key>
     effects = []
@@ -76,19 +77,51 @@ def settings_from_scenario(sc, max_effects: int | None = None):
     return s
 
 
-def handle(args) -> int:
-    """Run the workflow; print the findings; exit 0 (2 on bad input)."""
+#: ``discrepancy.twin`` of a scenario -> module with
+#: ``run_cli(sc, measured, out_dir, max_effects, log) -> findings dict`` for the
+#: rigs beyond the three-carriage reference (``carriages``, the default;
+#: docs/discrepancy.md).
+RIG_WORKFLOWS = {
+    "actuator": "vlab.discrepancy.actuator",
+    "column": "vlab.discrepancy.column",
+}
+
+
+def _run_carriage(sc, args, log) -> dict:
+    """The three-carriage reference workflow (``rig.config = discrepancy_rig``)."""
     from vlab.discrepancy.data import load_measured
     from vlab.discrepancy.report import write_outputs
     from vlab.discrepancy.workflow import run_workflow
-    from vlab.scenarios.loader import load_scenario
 
-    sc = load_scenario(args.scenario)
     twin = twin_from_scenario(sc)
     settings = settings_from_scenario(sc, args.max_effects)
     meas = load_measured(args.measured, nominal_k0_N_m=twin.nominal("springs_N_m")[0])
-    result = run_workflow(meas, twin, settings, log=lambda m: print(m, file=sys.stderr))
-    findings = write_outputs(args.out, meas, result, sc.values)
+    result = run_workflow(meas, twin, settings, log=log)
+    return write_outputs(args.out, meas, result, sc.values)
+
+
+def handle(args) -> int:
+    """Run the workflow; print the findings; exit 0 (2 on bad input)."""
+    import importlib
+
+    from vlab.scenarios.loader import load_scenario
+
+    sc = load_scenario(args.scenario)
+
+    def log(m):
+        print(m, file=sys.stderr)
+
+    kind = sc.get("discrepancy.twin", "carriages")
+    if kind not in ("carriages", *RIG_WORKFLOWS):
+        raise ScenarioError("discrepancy.twin", kind,
+                            f"choose one of {['carriages', *RIG_WORKFLOWS]}")
+    if kind in RIG_WORKFLOWS:
+        if args.max_effects is not None and args.max_effects < 0:
+            raise ScenarioError("--max-effects", args.max_effects, "must be >= 0")
+        module = importlib.import_module(RIG_WORKFLOWS[kind])
+        findings = module.run_cli(sc, args.measured, args.out, args.max_effects, log)
+    else:
+        findings = _run_carriage(sc, args, log)
     print(f"gap {findings['gap_before']:.3f} -> {findings['gap_after']:.3f}")
     if not findings["effects"]:
         print("no missing effect")

@@ -133,6 +133,13 @@ SCHEMA.update({
 })
 # ---- end discrepancy block ----
 
+SCHEMA["discrepancy.twin"] = ((str,), "twin kind: carriages (default) | actuator | column")
+# ---- actuator discrepancy block (issue 8, discrepancy.twin = actuator; vlab/discrepancy) ----
+# ---- end actuator discrepancy block ----
+
+# ---- column discrepancy block (issue 8, discrepancy.twin = column; vlab/discrepancy) ----
+# ---- end column discrepancy block ----
+
 # ---- compensation algorithm keys (docs/compensation.md) ----
 SCHEMA.update(
     {
