@@ -6,6 +6,8 @@ Usage::
     python benchmarks/chapter6.py --study mdof10  # one study
     python benchmarks/chapter6.py --quick         # the test suite's short runs
     python benchmarks/chapter6.py --cache DIR     # reuse / store results as DIR/<study>.pkl
+    python benchmarks/chapter6.py --study mdof50-loop  # issue 6: spectral radius of the
+                                                       # linear hybrid loop (no runs, ~1 min)
 
 The cases run on Dask (processes, one per core): see
 :mod:`vlab.studies.chapter6`.  The full studies take about 20 minutes on
@@ -23,6 +25,12 @@ from vlab.hybrid.taskcost import TABLE_6_3, TABLE_6_4, TABLE_6_4_NDOF
 from vlab.studies import chapter6 as c6
 
 STUDY_NAMES = ("mdof10", "mdof50", "dof-scaling")
+#: main steps (ms) and scheme parameters of the loop analysis (section 6.8.2)
+LOOP_STEPS_MS = (10.0, 15.0, 20.0, 22.5, 25.0, 30.0)
+LOOP_SCHEMES = (("newmark-explicit", {}), ("chang", {}), ("osm", {}),
+                ("alpha-osm", {"alpha": -1.0 / 3.0}), ("alpha-osm", {"alpha": -0.1}))
+_PHYS = ("physical.masses_kg=[151.0]", "physical.springs_N_mm=[290.0, 317.0]",
+         "physical.spring_damping_N_s_m=10.0")
 
 
 def _f(x, fmt=".2f") -> str:
@@ -123,6 +131,45 @@ def mdof50_table(results: list) -> str:
     return ("### mdof50 on the rig (modified Darby + Laguerre)\n\n" + _md(head, body))
 
 
+def mdof50_loop_table() -> str:
+    """Spectral radius of the linear mdof50 hybrid loop (:func:`c6.loop_spectral_radius`).
+
+    Rows: each scheme with the cubic sub-step generator of Eq. (6.1)-(6.3)
+    and a perfect transfer system, then the variants that isolate the cause
+    (straight-line interpolation, massless physical spring, a residual
+    actuator lag, more bearing damping on the physical mass).
+    """
+    def cell(s, T, kw, **opt):
+        r = c6.loop_spectral_radius(s, T * 1e-3, **kw, **opt)
+        return f"{r.rho:.4f} ({r.frequency_hz:.1f} Hz)"
+
+    def name(s, kw):
+        return s + (f" (alpha = {kw['alpha']:.3g})" if "alpha" in kw else "")
+
+    variants = [
+        ("cubic Eq. 6.1-6.3, perfect transfer", {}),
+        ("straight-line interpolation", {"generator": "linear"}),
+        ("massless spring 151.4 N/mm", {"overrides": ("physical.masses_kg=[]",
+                                                      "physical.springs_N_mm=[151.4]")}),
+        ("cubic + 1 ms actuator lag", {"lag_s": 1e-3}),
+        ("cubic, bearing damping 500 N s/m", {"overrides": (
+            *_PHYS, "physical.absolute_damping_N_s_m=500.0")}),
+        ("cubic, bearing damping 1200 N s/m", {"overrides": (
+            *_PHYS, "physical.absolute_damping_N_s_m=1200.0")}),
+    ]
+    head = ["scheme", "loop", *[f"T = {T:g} ms" for T in LOOP_STEPS_MS]]
+    body = []
+    for s, kw in LOOP_SCHEMES:
+        for i, (label, opt) in enumerate(variants):
+            if i and s == "newmark-explicit":
+                continue
+            body.append([name(s, kw) if i == 0 else "", label,
+                         *[cell(s, T, kw, **opt) for T in LOOP_STEPS_MS]])
+    return ("### mdof50: spectral radius of the linear hybrid loop (principal mode)\n\n"
+            "50-DOF chain (linear, K0) + 151 kg between 290/317 N/mm, force measured at the "
+            "main points; > 1 is unstable.\n\n" + _md(head, body))
+
+
 def dof_table(results: list) -> str:
     by = {(r.scheme, r.n_dof): r for r in results}
     schemes = list(dict.fromkeys(r.scheme for r in results))
@@ -178,10 +225,13 @@ def dof_table(results: list) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--study", choices=(*STUDY_NAMES, "all"), default="all")
+    ap.add_argument("--study", choices=(*STUDY_NAMES, "mdof50-loop", "all"), default="all")
     ap.add_argument("--quick", action="store_true", help="short runs (test-suite lengths)")
     ap.add_argument("--cache", type=Path, default=None, help="directory of cached results")
     args = ap.parse_args(argv)
+    if args.study == "mdof50-loop":
+        print(mdof50_loop_table())
+        return 0
     names = STUDY_NAMES if args.study == "all" else (args.study,)
     printers = {"mdof10": mdof10_tables, "mdof50": mdof50_table, "dof-scaling": dof_table}
     done: dict[str, list] = {}

@@ -118,6 +118,58 @@ def test_dof_scaling_wiring():
     assert res["caam 15 DOF"].sub_cpu_us_mean > 5.0 * res["newmark-explicit 50 DOF"].sub_cpu_us_mean
 
 
+# ------------------------------------------- mdof50 at 25 ms: the linear hybrid loop (issue 6)
+_PHYS = ("physical.masses_kg=[151.0]", "physical.springs_N_mm=[290.0, 317.0]",
+         "physical.spring_damping_N_s_m=10.0")
+_MASSLESS = ("physical.masses_kg=[]", "physical.springs_N_mm=[151.4]")  # same static stiffness
+_ALPHA = {"chang": {}, "osm": {}, "alpha-osm": {"alpha": -1.0 / 3.0}}
+
+
+def _rho(scheme, T_ms, **kw):
+    return c6.loop_spectral_radius(scheme, T_ms * 1e-3, **_ALPHA.get(scheme, {}), **kw)
+
+
+def test_mdof50_loop_mode_near_12_hz_unstable_at_25_ms_through_the_physical_mass():
+    for s in ("chang", "osm", "alpha-osm"):
+        r25 = _rho(s, 25.0)
+        assert r25.rho > 1.01 and 11.0 < r25.frequency_hz < 12.5, (s, r25)
+    # a residual (uncompensated) actuator lag makes it worse, monotonically
+    r = [_rho("chang", 25.0, lag_s=lag).rho for lag in (0.0, 0.5e-3, 1e-3)]
+    assert r[0] < r[1] < r[2]
+    for s in ("chang", "osm"):
+        # the mass is what matters: a massless spring of the same static stiffness is stable
+        assert _rho(s, 25.0, overrides=_MASSLESS).rho < 1.0, s
+        assert _rho(s, 15.0).rho < 1.0, s  # 15 ms: omega T of the 12 Hz mode ~ 1.1
+        # the cubic sub-step interpolation (Eq. 6.1-6.3) lags a 12 Hz motion sampled at
+        # 40 Hz by ~2.7 ms; a straight line between the main points does not, and is stable
+        assert _rho(s, 25.0, generator="linear").rho < 1.0, s
+    # ~1200 N s/m of bearing damping on the physical mass (Table 6.2: 180) stabilises all
+    for s in ("chang", "alpha-osm"):
+        damped = (*_PHYS, "physical.absolute_damping_N_s_m=1200.0")
+        assert _rho(s, 25.0, overrides=damped).rho < 1.0, s
+    # Newmark explicit: the 26 Hz top mode, linear limit 2 / omega_max = 12 ms (section 6.8.1)
+    assert _rho("newmark-explicit", 10.0).rho < 1.0 < _rho("newmark-explicit", 12.5).rho
+
+
+def test_loop_model_predicts_the_executive_growth_on_the_ideal_plant():
+    from scipy.signal import butter, hilbert, sosfiltfilt
+
+    from vlab.scenarios import load_scenario
+    from vlab.scenarios.build import build_experiment
+
+    exp = build_experiment(load_scenario("mdof50", [
+        "plant=ideal", "integrator=chang", "main_step_ms=25", "numerical.nonlinear=false"]))
+    res = exp.executive.run(8.0)  # the 40 s sweep's first 8 s (0-2 Hz)
+    t = res.main_time_s
+    x = res.main_disp_m[:, exp.executive.model.interface_dofs[0]]
+    sos = butter(4, [10.8, 12.8], btype="band", fs=1.0 / (t[1] - t[0]), output="sos")
+    env = np.abs(hilbert(sosfiltfilt(sos, x)))
+    sel = (t > 2.0) & (t < 7.0)
+    growth_per_s = np.polyfit(t[sel], np.log(env[sel]), 1)[0]
+    pred = _rho("chang", 25.0)
+    assert np.exp(growth_per_s * 0.025) == pytest.approx(pred.rho, abs=2e-3)
+
+
 # ----------------------------------------------------------------- full studies (slow)
 @pytest.fixture(scope="module")
 def mdof10_full():
@@ -163,7 +215,8 @@ def test_mdof50_full_stability_verdicts(mdof50_full):
         assert status[(s, 5.0)] == "completed"
         # vlab differs from section 6.8.2 (docs/validation.md): on the rig the 25 ms runs
         # trip the interface actuator's velocity interlock after a few seconds, while the
-        # numerical response stays bounded (no numerical divergence as for Newmark explicit)
+        # numerical response stays bounded (no numerical divergence as for Newmark explicit):
+        # the ~12 Hz hybrid-loop mode of the physical mass (loop_spectral_radius > 1)
         r25 = mdof50_full[(s, 25.0)][0]
         assert r25.status == "aborted" and "velocity limit" in r25.abort_reason
         assert r25.sim_duration_s > 3.0 and np.max(np.abs(r25.interface_m)) < 15e-3
@@ -180,3 +233,37 @@ def test_mdof50_alpha_osm_damps_the_5_to_10_hz_modes(mdof50_full):
             for s in ("newmark-explicit", "chang", "osm", "alpha-osm")}
     assert min(band, key=band.get) == "alpha-osm"
     assert band["alpha-osm"] < band["osm"] - 0.01 and abs(band["newmark-explicit"] - 1) < 0.02
+
+
+@pytest.mark.slow
+def test_mdof50_rig_trip_at_25_ms_is_the_12_hz_loop_mode():
+    from vlab.scenarios import load_scenario
+    from vlab.scenarios.build import build_experiment
+
+    def run(*extra):
+        sets = [*c6.MDOF50_COMPENSATION, "integrator=chang", "main_step_ms=25", *extra]
+        exp = build_experiment(load_scenario("mdof50", sets))
+        return exp.executive.run(12.0)
+
+    res = run()
+    assert res.status == "aborted" and "act2 velocity limit" in res.abort_reason
+    t, d_des, d_com = res.time_s, res.d_des[:, 0], res.d_com[:, 0]
+    last = t > res.abort_time_s - 1.0
+    x = d_des[last] - d_des[last].mean()
+    f = np.fft.rfftfreq(8 * x.size, t[1] - t[0])
+    f_dom = f[np.argmax(np.abs(np.fft.rfft(x * np.hanning(x.size), 8 * x.size)))]
+    assert 11.0 < f_dom < 12.5  # the loop mode, not the sweep (below 3 Hz by then)
+    # the 5 ms forward prediction turns the generator's kinks at the main points into
+    # command steps: the command moves several times faster than the desired signal
+    v_des = np.abs(np.gradient(d_des[last], t[1] - t[0])).max()
+    v_com = np.abs(np.gradient(d_com[last], t[1] - t[0])).max()
+    assert v_com > 3.0 * v_des
+    # modified Darby does not run away: near the actuator's 5 ms while the mode grows
+    # (1-5 s), scattered +-2 ms only once the 12 Hz motion dominates its zero crossings
+    d_ms = 1e3 * res.delay_estimate_s[:, 0]
+    early = d_ms[(t > 1.0) & (t < 5.0)]
+    assert 4.0 < early.min() and early.max() < 6.0
+    assert 4.5 < d_ms[t > 1.0].mean() < 5.5
+    # not an interlock artefact: with the velocity trip raised the force limit trips instead
+    high = run("interlock.velocity_m_s=5.0")
+    assert high.status == "aborted" and "force limit" in high.abort_reason

@@ -16,6 +16,9 @@ Dask scheduler (one process per core by default) by :func:`run_study`:
   reference) beside the DSP cost model (``"dsp"``, run through the executive
   and evaluated directly).
 
+:func:`loop_spectral_radius` is the linear hybrid loop of the mdof50 rig
+(scheme, Eq. 6.1-6.3 sub-step command, physical mass): why the 25 ms runs trip.
+
 Every hybrid run is compared with the *reference solution* of section 6.6:
 the whole emulated system (numerical masses, physical mass and its two
 springs, :attr:`~vlab.numerical.builders.EmulatedMDOF.whole`) integrated by
@@ -28,6 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -42,8 +46,10 @@ __all__ = [
     "Comparison",
     "DOFResult",
     "HybridResult",
+    "LoopStability",
     "Reference",
     "compare",
+    "loop_spectral_radius",
     "mode_shifts",
     "reference_for",
     "reference_from_base",
@@ -482,3 +488,119 @@ def run_study(name: str, *, quick: bool = False, scheduler: str = "processes",
 def reference_for(run: HybridResult, scenario: str) -> Reference:
     """The reference solution matching ``run`` (same scenario, numerical keys and duration)."""
     return reference_solution(scenario, run.duration_s, 1e-3, _model_keys(run.overrides))
+
+
+class LoopStability(NamedTuple):
+    """Principal eigenvalue of the linear hybrid loop (:func:`loop_spectral_radius`)."""
+
+    rho: float            # spectral radius per main step (> 1: unstable)
+    frequency_hz: float   # |arg(lambda)| / (2 pi T), below the 1/(2T) Nyquist limit
+    eigenvalue: complex
+
+
+def _taylor_map(generator: str, T: float, s0: float) -> np.ndarray:
+    """(4, 4) map from the commands at ``-2T, -T, 0, T`` to ``[u, u', u'', u''']`` at ``s0``."""
+    if generator == "linear":  # straight line between the last two points
+        M = np.zeros((4, 4))
+        M[0, 2], M[0, 3], M[1, 2], M[1, 3] = 1.0 - s0 / T, s0 / T, -1.0 / T, 1.0 / T
+        return M
+    a = np.linalg.inv(np.vander(np.array([-2.0, -1.0, 0.0, 1.0]) * T, 4, increasing=True))
+    D = np.array([[math.perm(k, m) * s0 ** (k - m) if k >= m else 0.0 for k in range(4)]
+                  for m in range(4)])  # m-th derivative of sum a_k s^k at s0
+    return D @ a
+
+
+def loop_spectral_radius(scheme: str, main_step_s: float, *, scenario: str = "mdof50",
+                         overrides: tuple[str, ...] = (), generator: str = "cubic",
+                         lag_s: float = 0.0, **params: float) -> LoopStability:
+    """Spectral radius of the linear hybrid loop: scheme + sub-step generator + physical mass.
+
+    The numerical substructure of ``scenario`` (linear, initial stiffness
+    ``K0``) is integrated by ``scheme`` with the executive's main-step
+    order (``target`` for ``n+1``, then ``complete`` with the force measured
+    at ``t_{n+1}``).  Between main points the interface moves along the
+    sub-step command -- ``"cubic"``: Eq. (6.1)-(6.3), the cubic through the
+    four newest main-step commands on its last interval (the executive's
+    ``continuity`` generator with every result in time); ``"linear"``: a
+    straight line -- delayed by a pure ``lag_s`` (``0 <= lag_s < T``, an
+    uncompensated actuator lag).  The physical substructure (the ideal
+    plant's :class:`~vlab.transfer.plants.LinearPhysicalSubstructure`: mass,
+    springs, dampers, supports held) is integrated exactly over each
+    segment (matrix exponential with the polynomial input as states), so
+    its inertia sees the whole interpolated trajectory, not only the main
+    points.  ``K_phys``, ``C_phys`` given to the scheme are the direct
+    interface spring and damper, as :func:`vlab.scenarios.build.build_experiment`.
+
+    State: the scheme's own, the physical ``[x, x']`` and the last four
+    commands; the matrix is built column by column (:mod:`vlab.numerical.stability`).
+
+    Parameters
+    ----------
+    scheme : str
+        Registered integrator (``chang``, ``osm``, ``alpha-osm``, ``newmark-explicit``...).
+    main_step_s : float
+        Main step ``T`` (s).
+    scenario : str
+        An ``emulated-mdof`` scenario (its numerical and physical keys).
+    overrides : tuple of str
+        ``--set`` overrides (e.g. ``physical.masses_kg``).
+    generator : str
+        ``"cubic"`` or ``"linear"``.
+    lag_s : float
+        Pure delay of the interface motion behind its command (s).
+    **params
+        Scheme parameters (``alpha``).
+    """
+    from scipy.linalg import expm
+
+    from vlab.numerical.integrators import make_integrator
+    from vlab.scenarios import load_scenario
+    from vlab.scenarios.build import build_numerical, build_physical
+
+    T = float(main_step_s)
+    if generator not in ("cubic", "linear"):
+        raise ScenarioError("generator", generator, "choose cubic or linear")
+    if not 0.0 <= lag_s < T:
+        raise ScenarioError("lag_s", lag_s, f"must be in [0, T = {T:g} s)")
+    sc = load_scenario(scenario, [*overrides, "numerical.nonlinear=false"])
+    model, em = build_numerical(sc)
+    ph = build_physical(sc, em)
+    nu, nx = ph.n_u, ph.n_x
+    iu, ix = slice(0, nu), slice(nu, nu + nx)
+    # z = [x, x', u, u', u'', u''']: physical states and the polynomial interface input
+    A = np.zeros((2 * nx + 4 * nu,) * 2)
+    Mi = np.diag(1.0 / ph.m_x)
+    A[:nx, nx:2 * nx] = np.eye(nx)
+    A[nx:2 * nx, :nx] = -Mi @ ph.K[ix, ix]
+    A[nx:2 * nx, nx:2 * nx] = -Mi @ ph.C[ix, ix]
+    A[nx:2 * nx, 2 * nx:2 * nx + nu] = -Mi @ ph.K[ix, iu]
+    A[nx:2 * nx, 2 * nx + nu:2 * nx + 2 * nu] = -Mi @ ph.C[ix, iu]
+    A[2 * nx:2 * nx + 3 * nu, 2 * nx + nu:] = np.eye(3 * nu)  # the input chain, cubic
+    sc_f = ph.force_scale  # f_if of LinearPhysicalSubstructure, supports held
+    F = -sc_f * np.hstack([ph.K[iu, ix], ph.C[iu, ix], ph.K[iu, iu], ph.C[iu, iu]])
+    E1, E2 = expm(A * lag_s), expm(A * (T - lag_s))
+    P_old = np.kron(_taylor_map(generator, T, T - lag_s), np.eye(nu))  # previous segment
+    P_new = np.kron(_taylor_map(generator, T, 0.0), np.eye(nu))
+    integ = make_integrator(scheme, model, T,
+                            physical_stiffness_N_m=sc_f * ph.K[:nu, :nu],
+                            physical_damping_N_s_m=ph.interface_damping(), **params)
+    integ.start()
+    iface = list(model.interface_dofs)
+    ni = integ.state_vector().size
+    N = ni + 2 * nx + 4 * nu
+    amp = np.empty((N, N))
+    for j in range(N):
+        e = np.zeros(N)
+        e[j] = 1.0
+        integ.set_state_vector(e[:ni])
+        z, c = e[ni:ni + 2 * nx], e[ni + 2 * nx:]  # commands n-3 .. n, stacked
+        c_new = np.concatenate([c[nu:], integ.target(np.zeros(model.n_dof))[iface]])
+        if lag_s > 0:  # the interface finishes the previous segment first
+            z = (E1 @ np.concatenate([z, P_old @ c]))[:2 * nx]
+        y = E2 @ np.concatenate([z, P_new @ c_new])
+        f = F @ y[:2 * nx + 2 * nu]
+        integ.complete(f, y[2 * nx:2 * nx + nu], y[2 * nx + nu:2 * nx + 2 * nu])
+        amp[:, j] = np.concatenate([integ.state_vector(), y[:2 * nx], c_new])
+    ev = np.linalg.eigvals(amp)
+    lam = complex(ev[np.argmax(np.abs(ev))])
+    return LoopStability(abs(lam), abs(math.atan2(lam.imag, lam.real)) / (2 * math.pi * T), lam)
