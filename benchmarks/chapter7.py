@@ -1,10 +1,14 @@
 """Run the Chapter 7 column study (sections 7.4-7.5) and print its tables.
 
     python benchmarks/chapter7.py [--duration S] [--cases KEY,KEY] [--json OUT] [--pickle OUT]
-    python benchmarks/chapter7.py --load results.pkl
+                                  [--figures DIR]
+    python benchmarks/chapter7.py --load results.pkl [--figures DIR]
 
-Eleven 40 s runs of ``column-elcentro`` on a Dask process pool (about 10
-minutes on 2 cores).  The numbers feed ``docs/validation-column.md``.
+Eleven 40 s runs of ``column-elcentro`` on a Dask process pool (about 4-8
+minutes on 2 cores).  The numbers feed ``docs/validation-column.md``;
+``--figures DIR`` also writes ``DIR/figure-7-8-storey-loops.png`` (the
+storey force-displacement loops at 40 % and 60 %, Figure 7.8 of the
+reference; needs the cases ``40-10-poly3`` and ``60-10-poly3``).
 """
 
 from __future__ import annotations
@@ -14,6 +18,9 @@ import json
 import math
 import pickle
 import time
+from pathlib import Path
+
+import numpy as np
 
 from vlab.studies.chapter7 import CASES, STUDY, linear_reference, newmark_limit_s, run_study
 
@@ -79,6 +86,57 @@ def print_tables(res: dict) -> None:
               f"| {_pair(r.shear_at_zero_drift_kN, '.2f')} |")
 
 
+#: the two runs of Figure 7.8 (10 ms, poly3, as in the reference's 40 % / 60 % tests)
+FIGURE_CASES = ("40-10-poly3", "60-10-poly3")
+
+
+def plot_storey_loops(res: dict, path: str | Path) -> Path | None:
+    """Figure 7.8: storey shear against drift, both storeys, 40 % and 60 % of El Centro.
+
+    One panel per storey (``storey_loops``: ``V1 = F1 + F2`` against ``x1``,
+    ``V2 = F2`` against ``x2 - x1``), the two record scales overlaid, each
+    labelled with its linear-part stiffness, secant stiffness at the peak
+    drift and largest-loop energy; the reference's 702 / 693 N/mm as a
+    dashed line.  Returns the PNG path, or ``None`` when a case is missing.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = [res.get(k) for k in FIGURE_CASES]
+    if any(r is None or r.status != "completed" or "drift_m" not in r.arrays for r in runs):
+        print(f"figure 7.8 skipped: needs completed {', '.join(FIGURE_CASES)}")
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(9.0, 4.0), constrained_layout=True)
+    k_ref = (702.0, 693.0)
+    for j, ax in enumerate(axes):
+        x_max = 0.0
+        for r, colour, scale in zip(runs[::-1], ("tab:red", "tab:blue"), ("60 %", "40 %"),
+                                    strict=True):  # 40 % drawn over 60 %
+            x = 1e3 * r.arrays["drift_m"][:, j]
+            v = 1e-3 * r.arrays["shear_N"][:, j]
+            x_max = max(x_max, float(np.max(np.abs(x))))
+            ax.plot(x, v, color=colour, lw=0.6 if scale == "60 %" else 0.9, alpha=0.85,
+                    label=(f"{scale}: k {r.stiffness_N_mm[j]:.0f}, secant "
+                           f"{r.secant_at_peak_N_mm[j]:.0f} N/mm, loop "
+                           f"{r.loop_energy_max_J[j]:.1f} J"))
+        xs = np.array([-x_max, x_max])
+        ax.plot(xs, 1e-3 * k_ref[j] * xs, "k--", lw=0.8, label=f"reference {k_ref[j]:.0f} N/mm")
+        ax.set_xlabel("storey drift " + ("x1" if j == 0 else "x2 - x1") + " (mm)")
+        ax.set_ylabel(f"storey {j + 1} shear (kN)")
+        ax.set_title(f"storey {j + 1}")
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+    fig.suptitle("Figure 7.8 (vlab): column storey force-displacement, El Centro 40 % / 60 %, "
+                 "Chang 10 ms", fontsize=9)
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=None, help="shorter runs (s)")
@@ -86,6 +144,7 @@ def main() -> None:
     ap.add_argument("--json", default=None)
     ap.add_argument("--pickle", default=None, help="save the results")
     ap.add_argument("--load", default=None, help="print the tables of saved results")
+    ap.add_argument("--figures", default=None, help="write the PNG figures into this folder")
     args = ap.parse_args()
     if args.load:
         with open(args.load, "rb") as fh:
@@ -96,6 +155,10 @@ def main() -> None:
                         duration_s=args.duration)
         print(f"study: {time.perf_counter() - t0:.0f} s wall clock\n")
     print_tables(res)
+    if args.figures:
+        png = plot_storey_loops(res, Path(args.figures) / "figure-7-8-storey-loops.png")
+        if png is not None:
+            print(f"\nwrote {png}")
     if args.pickle:
         with open(args.pickle, "wb") as fh:
             pickle.dump(res, fh)

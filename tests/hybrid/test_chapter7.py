@@ -95,10 +95,15 @@ def test_bad_case_key():
 
 # ---------------------------------------------------------------- short hybrid runs
 
+#: the short runs: past the 5.3 s pulse, where the column yields at 60 % (one loop closed)
+SHORT_S = 6.6  # a whole number of 10, 20 and 30 ms steps
+
+
 @pytest.fixture(scope="module")
 def short():
-    """6 s of the record: 40 % at 10 ms, poly3/Laguerre at 30 ms, Newmark explicit at 30 ms."""
-    return run_study(["40-10-poly3", "40-30-poly3", "40-30-laguerre", "nm-30"], duration_s=6.0)
+    """6.6 s: 40 % and 60 % at 10 ms, poly3/Laguerre at 30 ms, Newmark explicit at 30 ms."""
+    return run_study(["40-10-poly3", "60-10-poly3", "40-30-poly3", "40-30-laguerre", "nm-30"],
+                     duration_s=SHORT_S)
 
 
 def test_storey_stiffness_from_the_40pc_loops(short):
@@ -111,9 +116,34 @@ def test_storey_stiffness_from_the_40pc_loops(short):
         assert r2 > 0.99
     assert r.plastic_rotation_mrad == (0.0, 0.0)  # 40 %: elastic (first yield ~8 kN)
     assert max(r.zeta_eq_max) < 0.01  # closed loops
-    lin = linear_reference(0.4, duration_s=6.0)  # the hybrid loop reproduces the linear building
+    lin = linear_reference(0.4, duration_s=SHORT_S)  # the hybrid loop = the linear building
     for floor in ("floor1", "floor2", "floor20"):
         assert r.peak_mm[floor] == pytest.approx(lin["peak_mm"][floor], rel=0.02)
+
+
+def test_figure_7_8_loops_open_and_soften_at_60pc(short):
+    """The numbers of Figure 7.8 (``benchmarks/chapter7.py --figures``), from the arrays it draws.
+
+    Section 7.4: at 60 % "the specimen starts to undergo slight yielding and
+    hysteresis"; the 40 % loops are linear at 702 / 693 N/mm.
+    """
+    r40, r60 = short["40-10-poly3"], short["60-10-poly3"]
+    assert r40.status == r60.status == "completed"
+    for j, k_ref in enumerate(K_REF_N_MM):
+        x40, v40 = r40.arrays["drift_m"][:, j], r40.arrays["shear_N"][:, j]
+        x60, v60 = r60.arrays["drift_m"][:, j], r60.arrays["shear_N"][:, j]
+        e40, z40 = loop_energies(x40, v40)
+        e60, z60 = loop_energies(x60, v60)
+        assert e60.max() > 10 * e40.max()  # the loop opens (45 J against 0.2 J over 40 s)
+        assert z60[np.argmax(e60)] > 0.01 > 0.002 > z40[np.argmax(e40)]
+        k40 = storey_stiffness(x40, v40)[0]
+        i40, i60 = np.argmax(np.abs(x40)), np.argmax(np.abs(x60))
+        sec40, sec60 = v40[i40] / x40[i40], v60[i60] / x60[i60]
+        assert 1e-3 * k40 == pytest.approx(k_ref, rel=0.03)
+        assert sec40 == pytest.approx(k40, rel=0.01)  # 40 %: the peak lies on the linear branch
+        assert sec60 < 0.93 * sec40  # 60 %: softened past first yield (~11 %)
+        assert r60.shear_at_zero_drift_kN[j] > 10 * r40.shear_at_zero_drift_kN[j]
+    assert min(r60.plastic_rotation_mrad) > 1.0 and r40.plastic_rotation_mrad == (0.0, 0.0)
 
 
 def test_newmark_explicit_aborts_at_30ms_chang_runs(short):
@@ -121,7 +151,7 @@ def test_newmark_explicit_aborts_at_30ms_chang_runs(short):
     assert nm.status == "aborted" and nm.abort_time_s < 3.0  # beyond the 25 ms limit: diverges
     for key in ("40-30-poly3", "40-30-laguerre"):
         r = short[key]
-        assert r.status == "completed" and r.sim_duration_s == pytest.approx(6.0, abs=1e-3)
+        assert r.status == "completed" and r.sim_duration_s == pytest.approx(SHORT_S, abs=1e-3)
         assert max(r.rms_crit_pct) < 5.0
         # as accurate as at 10 ms: same roof peak within 2 %
         assert r.peak_mm["floor20"] == pytest.approx(short["40-10-poly3"].peak_mm["floor20"],

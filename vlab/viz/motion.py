@@ -18,9 +18,12 @@ the rod joints written directly once per sub-step (the same law as
 ``vlab run`` (see ``docs/visualisation.md`` for the cost).
 
 The column rig of chapter 7 (:class:`~vlab.rigs.column.ColumnRig`) is
-replayed statically by :func:`replay_column`: its lowest modes (26 Hz storey
-mode) lie far above the earthquake content, so at every frame the column
-takes the static shape that the two recorded beam displacements impose.
+replayed the same way by :func:`replay_column` (rods on the recorded
+``d_act``, MuJoCo integrating beams and hinges at the rig's step), so its
+elastic-plastic hinges yield as in the run and the frames show the
+inelastic shape; :func:`hinge_plastic_rotations` reads each hinge's
+residual rotation from MuJoCo's plastic state, and
+:func:`column_shape_matrix` is the elastic shape for comparison.
 """
 
 from __future__ import annotations
@@ -33,12 +36,21 @@ import numpy as np
 from vlab.core import ScenarioError
 from vlab.viz.scene import RigTrajectory
 
-__all__ = ["meshed_rig", "plant_drives", "replay_rig", "replay_column", "column_shape_matrix"]
+__all__ = [
+    "column_shape_matrix",
+    "hinge_plastic_rotations",
+    "meshed_rig",
+    "plant_drives",
+    "replay_column",
+    "replay_rig",
+]
 
 #: Largest MuJoCo step of the replay (s): the carriage modes (< 50 Hz) and the
 #: stiffest rig parts (the 300 N/mm gapped spring on its 2 kg plate, 62 Hz) stay at
 #: omega dt < 0.2, far inside the semi-implicit Euler stability limit of 2.
 _MAX_REPLAY_STEP_S = 5e-4
+#: Corner of the zero-phase low-pass on the recorded column-rig LVDT positions (Hz)
+_ROD_FILTER_HZ = 200.0
 
 
 def meshed_rig(source):
@@ -217,27 +229,121 @@ def column_shape_matrix(rig) -> tuple[np.ndarray, np.ndarray]:
     return dofs, G[:, :2]
 
 
+def hinge_plastic_rotations(rig) -> tuple[list[str], Callable[[np.ndarray], np.ndarray]]:
+    """Residual (plastic) rotation of every column hinge from MuJoCo's plastic state.
+
+    A column hinge is the joint spring plus the fixed tendons on that joint
+    alone (the Iwan elements of :class:`~vlab.rigs.column.ColumnRig`).  Each
+    yielding element ``e`` keeps a plastic offset ``p_e`` in ``data.plastic``
+    and pulls with ``k_e c_e (c_e q - p_e)`` (``c_e`` the tendon coefficient,
+    1 for the joint), so the hinge moment vanishes at
+
+        q_res = sum(k_e c_e p_e) / sum(k_e c_e^2),
+
+    the permanent kink the hinge keeps when unloaded (0 while elastic).  The
+    rig's ``storeyN.plastic_rotation_rad`` readout is the largest single
+    ``|p_e|`` instead (the first element's slip, larger than ``q_res``).
+
+    Returns
+    -------
+    names : list of str
+        Hinge joint names (``"s1h0"`` ... ``"s2h4"``), base to floor 2.
+    residual : callable
+        ``residual(plastic) -> ndarray (n_hinges,)``, rad, for a
+        ``data.plastic`` vector of this model.
+    """
+    m = rig.model
+    hinges = [j for j in range(m.njnt) if int(m.jnt_type[j]) == mujoco.mjtJoint.mjJNT_HINGE]
+    names = [m.joint(j).name for j in hinges]
+    rows, cols, vals = [], [], []
+    den = np.zeros(len(hinges))
+    for r, j in enumerate(hinges):
+        k = float(m.jnt_stiffness[j])
+        den[r] += k
+        if int(m.jnt_plasticadr[j]) >= 0:
+            rows.append(r)
+            cols.append(int(m.jnt_plasticadr[j]))
+            vals.append(k)
+    for t in range(m.ntendon):
+        adr, num = int(m.tendon_adr[t]), int(m.tendon_num[t])
+        if num != 1 or int(m.wrap_type[adr]) != mujoco.mjtWrap.mjWRAP_JOINT:
+            continue
+        j = int(m.wrap_objid[adr])
+        if j not in hinges:
+            continue
+        r, c, k = hinges.index(j), float(m.wrap_prm[adr]), float(m.tendon_stiffness[t])
+        den[r] += k * c * c
+        if int(m.tendon_plasticadr[t]) >= 0:
+            rows.append(r)
+            cols.append(int(m.tendon_plasticadr[t]))
+            vals.append(k * c)
+    W = np.zeros((len(hinges), int(m.nplastic)))
+    W[rows, cols] = vals
+    W /= np.where(den > 0, den, 1.0)[:, None]
+
+    def residual(plastic: np.ndarray) -> np.ndarray:
+        return W @ np.asarray(plastic, float)
+
+    return names, residual
+
+
+def _smoothed(dt_s: float, x: np.ndarray) -> np.ndarray:
+    """Zero-phase low-pass of recorded LVDT positions (``_ROD_FILTER_HZ``, 2nd order).
+
+    ``x[0]`` is the rest state at ``t = 0``: the start is padded with rest
+    and stays exactly at rest; the end is padded with the least-squares line
+    through its last 5 ms (not reflected about the last, noisy, sample).
+    """
+    from scipy.signal import butter, sosfiltfilt
+
+    f_c = min(_ROD_FILTER_HZ, 0.4 / dt_s)
+    n_fit = max(2, int(round(5e-3 / dt_s)))
+    if x.shape[0] < 4 * n_fit:
+        return x
+    n_pad = 10 * n_fit
+    s = np.arange(n_fit)
+
+    def line(seg: np.ndarray, at: np.ndarray) -> np.ndarray:
+        c = np.polynomial.polynomial.polyfit(s, seg, 1)
+        return c[0] + np.outer(at, c[1])
+
+    head = np.repeat(x[:1], n_pad, axis=0)
+    tail = line(x[-n_fit:], np.arange(n_fit, n_fit + n_pad))
+    sos = butter(2, f_c, fs=1.0 / dt_s, output="sos")
+    y = sosfiltfilt(sos, np.vstack([head, x, tail]), axis=0, padtype=None)[n_pad:n_pad + x.shape[0]]
+    y[0] = x[0]
+    return y
+
+
 def replay_column(rig, data: dict[str, np.ndarray], actuator_names: list[str], *,
                   frame_rate_hz: float = 100.0, force_scale: float = 1.0) -> RigTrajectory:
-    """Replay a column-rig run: the column's static bending shape at every frame.
+    """Replay a column-rig run in MuJoCo: the elastic-plastic column at every frame.
 
-    Each piston rod sits at its recorded ``d_act`` (the actuator LVDT); its
-    floor beam at ``d_act + F / (s k_lc)``, the rod position plus the
-    load-cell link extension under the recorded interface force ``F``
-    (``s`` = ``force_scale``, ``k_lc`` the link stiffness; at most 0.06 mm).
-    The hinge rotations are the static shape of :func:`column_shape_matrix`,
-    corrected once for the large-rotation kinematics (``u += u - x(theta)``)
-    so that the beam pins land on their targets; an actuator not on the
-    interface keeps its beam at zero.
+    The column rig is replayed like :func:`replay_rig`: each piston rod
+    follows its recorded ``d_act`` (the actuator LVDT, linear within each
+    sub-step, rod joint position and velocity written before every MuJoCo
+    step), and MuJoCo integrates the load-cell links, floor beams and
+    column hinges at the rig's own step.  The hinges are the rig's Iwan
+    elements (``springyield``), so they yield where and when they yielded in
+    the run and keep their plastic rotation: the frames show the inelastic
+    shape (plastic kinks at the storey ends, the interior hinges unloading
+    elastically), not only the elastic bending of :func:`column_shape_matrix`
+    (section 7.4 of the reference: slight yielding at 60 % of El Centro).
+    The recorded positions carry the LVDT noise (2 um RMS) and 16-bit steps
+    (2.3 um on 75 mm); they are smoothed first by a zero-phase 200 Hz
+    low-pass (the rod motion has no content there; unsmoothed, the noise
+    shakes the beams through the 2e8 N/m links).  A 40 s record costs
+    about 400 000 MuJoCo steps (a few seconds).
 
     Parameters
     ----------
     rig : ColumnRig
-        It is reset first, then its ``data`` is overwritten frame by frame.
+        Fresh or reset (it is reset first); its ``data`` is overwritten.
     data : dict
         ``timeseries.npz`` content (``time_s``, ``d_act``, optional ``force_N``).
     actuator_names : list of str
-        Column-rig actuator (``"act1"``, ``"act2"``) of each ``d_act`` column.
+        Column-rig actuator (``"act1"``, ``"act2"``) of each ``d_act`` column;
+        a column-rig actuator not listed keeps its rod at zero.
     frame_rate_hz : float
         Frames per second of experiment time (at most one per sample).
     force_scale : float
@@ -246,9 +352,11 @@ def replay_column(rig, data: dict[str, np.ndarray], actuator_names: list[str], *
     Returns
     -------
     RigTrajectory
-        Poses of every column segment, floor beam and piston rod, and the
-        load-cell link tension ``"actN_load_cell"`` (N), at ``t = 0`` and
-        every ``k``-th recorded sample.
+        Poses of every column segment, floor beam and piston rod, the
+        measured load-cell tension ``"actN_load_cell"`` (recorded force /
+        ``force_scale``, N) and ``plastic_rad`` (hinge -> residual rotation,
+        :func:`hinge_plastic_rotations`), at ``t = 0`` and every ``k``-th
+        recorded sample.
     """
     t = np.asarray(data["time_s"], float)
     d_act = np.asarray(data["d_act"], float).reshape(t.size, -1)
@@ -257,38 +365,54 @@ def replay_column(rig, data: dict[str, np.ndarray], actuator_names: list[str], *
     if not force_scale > 0:
         raise ScenarioError("physical.force_scale", force_scale, "must be > 0")
     force = np.asarray(data.get("force_N", np.zeros_like(d_act)), float).reshape(d_act.shape)
+    ok = np.all(np.isfinite(d_act), axis=1)
+    n_ok = int(np.argmin(ok)) if not ok.all() else t.size  # an aborted run may end in NaN
+    t, d_act, force = t[:n_ok], d_act[:n_ok], np.nan_to_num(force[:n_ok])
     dt = float(t[1] - t[0]) if t.size > 1 else 1.0
     k = max(1, int(round(1.0 / (frame_rate_hz * dt))))
-    times = np.concatenate([[0.0], t[k - 1::k]])
-    rods = np.zeros((times.size, 2))
-    tension = np.zeros((times.size, 2))
+    rods = np.zeros((t.size + 1, 2))  # sample 0 = rest at t = 0
+    tension = np.zeros((t.size, 2))
     for j, name in enumerate(actuator_names):
         i = list(rig.interface_names).index(name) if name in rig.interface_names else None
         if i is None:
             raise ScenarioError("rig.interface", name, f"column rig has {rig.interface_names}")
-        rods[1:, i] = d_act[k - 1::k, j]
-        tension[1:, i] = force[k - 1::k, j] / force_scale
-    beams = rods + tension / rig.config.load_cell_stiffness_N_m
+        rods[1:, i] = d_act[:, j]
+        tension[:, i] = force[:, j] / force_scale
+    rods = _smoothed(dt, rods)  # from the rest sample on
     rig.reset()
     m, d = rig.model, rig.data
-    dofs, G = column_shape_matrix(rig)
-    rod_q = [int(m.joint(f"{a}_x").qposadr[0]) for a in rig.interface_names]
-    pins = [m.site(f"beam{b}_pin").id for b in (1, 2)]
-    x0 = np.array([d.site_xpos[s][0] for s in pins])
+    n_phys = max(1, int(round(dt / float(m.opt.timestep)))) if t.size > 1 else 1
+    h = dt / n_phys
+    m.opt.timestep = h
+    qa = np.array([int(m.joint(f"{a}_x").qposadr[0]) for a in rig.interface_names])
+    da = np.array([int(m.joint(f"{a}_x").dofadr[0]) for a in rig.interface_names])
+    vel = np.diff(rods, axis=0) / dt
+    names, residual = hinge_plastic_rotations(rig)
     bodies = [(b, m.body(b).name) for b in range(1, m.nbody)]
-    poses = {name: np.zeros((times.size, 7)) for _, name in bodies}
-
-    def place(n: int, u: np.ndarray) -> np.ndarray:
-        d.qpos[dofs] = G @ u
-        d.qpos[rod_q] = rods[n]
-        mujoco.mj_kinematics(m, d)
-        return np.array([d.site_xpos[s][0] for s in pins]) - x0
-
-    for n in range(times.size):
-        u = beams[n]
-        place(n, 2 * u - place(n, u))  # one fixed-point step on the chain kinematics
-        for b, name in bodies:
-            poses[name][n, :3] = d.xpos[b]
-            poses[name][n, 3:] = d.xquat[b]
-    forces = {f"{a}_load_cell": tension[:, i] for i, a in enumerate(rig.interface_names)}
-    return RigTrajectory(times, poses, forces)
+    frames = [0, *range(k, t.size + 1, k)]  # sample indices (0: rest)
+    poses = {name: np.zeros((len(frames), 7)) for _, name in bodies}
+    plastic = np.zeros((len(frames), len(names)))
+    qpos, qvel = d.qpos, d.qvel
+    f = 0
+    for n in range(t.size + 1):
+        if n == frames[f]:
+            qpos[qa] = rods[n]
+            mujoco.mj_kinematics(m, d)
+            for b, name in bodies:
+                poses[name][f, :3] = d.xpos[b]
+                poses[name][f, 3:] = d.xquat[b]
+            plastic[f] = residual(d.plastic)
+            f += 1
+            if f == len(frames):
+                break
+        if n == t.size:
+            break
+        for s in range(n_phys):  # the rod moves linearly to the next sample
+            qpos[qa] = rods[n] + vel[n] * (s * h)
+            qvel[da] = vel[n]
+            mujoco.mj_step(m, d)
+    times = np.concatenate([[0.0], t[k - 1::k]])
+    ten = np.vstack([np.zeros((1, 2)), tension[k - 1::k]])
+    forces = {f"{a}_load_cell": ten[:, i] for i, a in enumerate(rig.interface_names)}
+    return RigTrajectory(times, poses, forces,
+                         plastic_rad={nm: plastic[:, i] for i, nm in enumerate(names)})

@@ -258,11 +258,16 @@ class RigTrajectory:
         Body -> (n, 7) array: position (m) then quaternion (w, x, y, z).
     spring_force_N : dict
         Spring -> (n,) force (N, tension positive).
+    plastic_rad : dict
+        Hinge -> (n,) residual (plastic) rotation, rad: the rotation at which
+        the hinge moment vanishes (column rig, :func:`vlab.viz.motion.replay_column`);
+        empty for rigs without plastic hinges.
     """
 
     time_s: np.ndarray
     poses: dict[str, np.ndarray]
     spring_force_N: dict[str, np.ndarray] = field(default_factory=dict)
+    plastic_rad: dict[str, np.ndarray] = field(default_factory=dict)
 
     @classmethod
     def from_data(cls, data: dict[str, np.ndarray]) -> RigTrajectory | None:
@@ -274,7 +279,9 @@ class RigTrajectory:
                  for k, v in data.items() if k.startswith("rig_pose/")}
         forces = {k.split("/", 1)[1]: np.asarray(v, float).reshape(t.size)
                   for k, v in data.items() if k.startswith("rig_spring_force/")}
-        return cls(t, poses, forces) if poses or forces else None
+        plastic = {k.split("/", 1)[1]: np.asarray(v, float).reshape(t.size)
+                   for k, v in data.items() if k.startswith("rig_plastic/")}
+        return cls(t, poses, forces, plastic) if poses or forces else None
 
     @classmethod
     def from_frames(cls, time_s, frames: list[tuple[dict, dict]]) -> RigTrajectory:
@@ -290,6 +297,7 @@ class RigTrajectory:
         out.update({f"rig_pose/{b}": np.asarray(p, float) for b, p in self.poses.items()})
         out.update({f"rig_spring_force/{s}": np.asarray(f, float)
                     for s, f in self.spring_force_N.items()})
+        out.update({f"rig_plastic/{h}": np.asarray(r, float) for h, r in self.plastic_rad.items()})
         return out
 
     def decimated(self, rate_hz: float | None) -> RigTrajectory:
@@ -298,7 +306,8 @@ class RigTrajectory:
 
         k = decimation_stride(self.time_s, rate_hz)
         return RigTrajectory(self.time_s[::k], {b: p[::k] for b, p in self.poses.items()},
-                             {s: f[::k] for s, f in self.spring_force_N.items()})
+                             {s: f[::k] for s, f in self.spring_force_N.items()},
+                             {h: r[::k] for h, r in self.plastic_rad.items()})
 
 
 def sample_rig(rig) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], dict[str, float]]:
