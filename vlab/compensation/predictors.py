@@ -32,12 +32,14 @@ from vlab.core.errors import ScenarioError
 
 __all__ = [
     "PREDICTORS",
+    "ForwardBackPredictor",
     "LinearAccelerationPredictor",
     "LsqPredictor",
     "NoPredictor",
     "Poly3Predictor",
     "lpa_extrapolate",
     "lsq_weights",
+    "forward_back_extrapolate",
     "make_predictor",
     "poly3_extrapolate",
 ]
@@ -65,6 +67,67 @@ def poly3_extrapolate(d_hist: np.ndarray, delay_over_T) -> np.ndarray:
     c2 = -0.5 * dm2 + 2.0 * dm1 - 2.5 * d0 + dp1
     c3 = -dm2 / 6.0 + 0.5 * dm1 - 0.5 * d0 + dp1 / 6.0
     return dp1 + r * c1 + r * r * c2 + r**3 * c3
+
+
+def forward_back_extrapolate(
+    d_hist: np.ndarray, delay_over_T, order: int = 1, max_steps: int = 2
+) -> np.ndarray:
+    """Forward extrapolation by whole steps, then back interpolation (section 2.3.2).
+
+    Darby et al. (2001), as summarised in section 2.3.2 of the reference: when
+    the main step T is not much smaller than the delay, the step-spaced
+    points are not extrapolated straight to ``t^{n+1} + delta``.  Instead
+
+    1. forward: the newest main-step points are extrapolated by ``m`` whole
+       steps, ``m = ceil(delta / T)`` clipped to ``[1, max_steps]`` ("one or
+       two time-steps ahead"), each with the fixed one-step cubic rule
+       (Eq. (5.1) at ``delta = T``, Horiuchi et al. 1996:
+       ``e^{k+1} = 4 d^k - 6 d^{k-1} + 4 d^{k-2} - d^{k-3}``), recursively;
+    2. back: a polynomial of degree ``order`` through the ``order + 1`` newest
+       points of that sequence, ending at ``t^{n+1+m}``, is evaluated at the
+       target ``t^{n+1} + delta``.
+
+    vlab's reading (the reference gives no formula): the method only differs
+    from Eq. (5.1) through the lower order of the back interpolation.  The
+    recursive one-step points all lie on the cubic through the last four
+    desired outputs, so ``order = 3`` reproduces Eq. (5.1) exactly (a test
+    checks this) -- which is why the reference's time-step-independent
+    Eq. (5.1) supersedes the method.  ``order = 1`` (linear between the
+    bracketing points) is the classical form; ``order = 2`` uses one more,
+    earlier point.
+
+    Parameters
+    ----------
+    d_hist : ndarray, shape (4, n)
+        ``d_des`` at steps n-2, n-1, n, n+1 (oldest first), m.
+    delay_over_T : float or ndarray, shape (n,)
+        ``delta / T`` in main steps, >= 0; one value or one per actuator.
+        Beyond ``max_steps`` the last polynomial is extrapolated.
+    order : int
+        Degree of the back interpolation, 1, 2 or 3.
+    max_steps : int
+        Most forward steps, 1 or 2.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``d_des^{n+1+delta}`` (m).
+    """
+    d = np.asarray(d_hist, float)
+    r = np.broadcast_to(np.asarray(delay_over_T, float), d.shape[1:])
+    m = np.clip(np.ceil(r - 1e-9), 1, max_steps).astype(int)
+    pts = list(d)  # abscissae -3 .. 0 (main steps after t^{n+1}), then 1 .. m
+    for _ in range(int(m.max(initial=1))):
+        pts.append(poly3_extrapolate(np.array(pts[-4:]), 1.0))
+    pts = np.array(pts)
+    out = np.empty(r.shape)
+    powers = np.arange(order + 1)[:, None]
+    for mm in np.unique(m):
+        sel = m == mm
+        xs = np.arange(mm - order, mm + 1)
+        coef = np.linalg.solve(npoly.polyvander(xs, order), pts[xs + 3][:, sel])
+        out[sel] = np.sum(coef * r[sel] ** powers, axis=0)
+    return out
 
 
 def lsq_weights(order: int, points: int) -> np.ndarray:
@@ -182,6 +245,55 @@ class Poly3Predictor(_MainStepPredictor):
         return poly3_extrapolate(hist, np.asarray(delay_s, float) / self.T)
 
 
+class ForwardBackPredictor(_MainStepPredictor):
+    """Forward-then-back interpolation predictor (section 2.3.2, Darby et al. 2001).
+
+    ``poly3-fb`` (``order = 1``) and ``poly3-fb2`` (``order = 2``): see
+    :func:`forward_back_extrapolate`.  On a unit sine of angular frequency
+    w the error is led by the back interpolation,
+    ``(wT)^2 r (1 - r) / 2`` for ``order = 1`` and ``(wT)^3 (1 + r) r (1 - r) / 6``
+    for ``order = 2`` (``r = delta / T < 1``), against ``(wT)^4`` for Eq. (5.1):
+    it is less accurate than the direct extrapolation, with the same value at
+    ``delta = T`` (docs/compensation.md, "Forward-then-back interpolation").
+
+    Parameters
+    ----------
+    main_step_s : float
+        Main step T (s).
+    n : int
+        Number of interface DOFs.
+    d0 : ndarray, optional
+        Initial desired displacement (m).
+    order : int
+        Degree of the back interpolation (1, 2 or 3; 3 is Eq. 5.1).
+    max_steps : int
+        Most forward steps (1 or 2).
+    """
+
+    name = "poly3-fb"
+    history = 4
+
+    def __init__(
+        self,
+        main_step_s: float,
+        n: int,
+        d0: np.ndarray | None = None,
+        order: int = 1,
+        max_steps: int = 2,
+    ) -> None:
+        if order not in (1, 2, 3) or max_steps not in (1, 2):
+            raise ScenarioError(
+                "compensation.predictor", f"poly3-fb{order}",
+                "back-interpolation order 1-3 and 1 or 2 forward steps",
+            )
+        self.order, self.max_steps = int(order), int(max_steps)
+        super().__init__(main_step_s, n, d0)
+
+    def _predict(self, hist: np.ndarray, delay_s) -> np.ndarray:
+        r = np.asarray(delay_s, float) / self.T
+        return forward_back_extrapolate(hist, r, self.order, self.max_steps)
+
+
 class LsqPredictor(_MainStepPredictor):
     """Least-squares polynomial extrapolation, Eq. (5.2) (Wallace et al. 2005a).
 
@@ -293,6 +405,11 @@ PREDICTORS = {
     "lsq": _lsq_factory,
     "lpa": _plain(LinearAccelerationPredictor),
     "laguerre": _laguerre_factory,
+    # section 2.3.2 (Darby et al. 2001): forward by whole steps, back-interpolate
+    "poly3-fb": lambda main_step_s, n, d0, params, sub_step_s: ForwardBackPredictor(
+        main_step_s, n, d0, order=1),
+    "poly3-fb2": lambda main_step_s, n, d0, params, sub_step_s: ForwardBackPredictor(
+        main_step_s, n, d0, order=2),
 }
 
 
@@ -309,7 +426,9 @@ def make_predictor(
     Parameters
     ----------
     name : str
-        ``none``, ``poly3``, ``lsq``, ``lpa`` or ``laguerre``.
+        ``none``, ``poly3``, ``lsq``, ``lpa``, ``laguerre``, or the
+        forward-then-back interpolations ``poly3-fb`` / ``poly3-fb2``
+        (section 2.3.2, :class:`ForwardBackPredictor`).
     main_step_s : float
         Main step T (s).
     n : int
