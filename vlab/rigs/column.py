@@ -88,6 +88,18 @@ class ColumnRigConfig:
         critical in the 26 Hz storey mode; assumed structural damping).
     timestep_s : float
         Physics step, s.
+    ei_factor : tuple of float
+        Per-storey factor on the column's flexural rigidity EI (the
+        discrepancy workflow's ``stiffness_change``): the interior hinges and
+        the half-segment column part of the end hinges of that storey are
+        stiffened by it, the connection part is not; 1.0 = nominal.
+    connection_stiffness_Nm_rad : tuple of float
+        Per-storey rotational stiffness of an extra flexible connection, in
+        series with each of the two end hinges of that storey (the
+        discrepancy workflow's ``connection_flexibility``); ``inf`` = none.
+    storey_fy_Pa : tuple of float or None
+        Per-storey yield stress (first-yield moment ``fy Wel`` of that
+        storey's hinges); ``None``: ``fy_Pa`` for both.
     """
 
     E_Pa: float = 207e9
@@ -106,6 +118,9 @@ class ColumnRigConfig:
     bearing_friction_N: float = 2.0
     hinge_damping_s: float = 1.2e-4
     timestep_s: float = 1e-4
+    ei_factor: tuple[float, float] = (1.0, 1.0)
+    connection_stiffness_Nm_rad: tuple[float, float] = (math.inf, math.inf)
+    storey_fy_Pa: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         for key in ("E_Pa", "I_m4", "Wel_m3", "Wpl_m3", "fy_Pa", "storey_height_m",
@@ -121,16 +136,40 @@ class ColumnRigConfig:
             raise ScenarioError("column.n_segments", self.n_segments, "must be an int in 2..12")
         if self.Wpl_m3 <= self.Wel_m3:
             raise ScenarioError("column.Wpl_m3", self.Wpl_m3, "must exceed Wel_m3")
+        for key in ("ei_factor", "connection_stiffness_Nm_rad", "storey_fy_Pa"):
+            v = getattr(self, key)
+            if v is None and key == "storey_fy_Pa":
+                continue
+            if (not isinstance(v, (tuple, list)) or len(v) != 2 or not all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool) and x > 0
+                    and not math.isnan(x) for x in v)):
+                raise ScenarioError(f"column.{key}", v, "must be two numbers > 0 (one per storey)")
+            if key != "connection_stiffness_Nm_rad" and not all(math.isfinite(x) for x in v):
+                raise ScenarioError(f"column.{key}", v, "must be finite")
         k_perfect = 12 * self.E_Pa * self.I_m4 / self.storey_height_m ** 3
         for k in self.storey_stiffness_N_m:
             if not 0 < k < k_perfect:
                 raise ScenarioError("column.storey_stiffness_N_m", k,
                                     f"must be in (0, {k_perfect:.4g}) N/m (Eq. 7.1 limit)")
 
+    def elastic_storey_stiffness_N_m(self, storey: int) -> float:
+        """Linear stiffness of storey ``storey`` (0 or 1) of the hinge chain, N/m.
+
+        ``1 / sum((h/2 - z)^2 / k)`` over its hinges: ``storey_stiffness_N_m``
+        unless ``ei_factor`` or ``connection_stiffness_Nm_rad`` change it.
+        """
+        h = self.storey_height_m
+        return 1.0 / sum((h / 2 - z) ** 2 / k for z, k in _hinges(self, storey))
+
     @property
     def perfect_storey_stiffness_N_m(self) -> float:
         """``12 EI / h^3``, the storey stiffness with perfect connections (Eq. 7.1)."""
         return 12 * self.E_Pa * self.I_m4 / self.storey_height_m ** 3
+
+    def storey_first_yield_moment_Nm(self, storey: int) -> float:
+        """``fy * Wel`` of storey ``storey`` (0 or 1), N.m (``storey_fy_Pa`` if set)."""
+        fy = self.fy_Pa if self.storey_fy_Pa is None else self.storey_fy_Pa[storey]
+        return fy * self.Wel_m3
 
     @property
     def first_yield_moment_Nm(self) -> float:
@@ -161,17 +200,25 @@ def _hinges(cfg: ColumnRigConfig, storey: int) -> list[tuple[float, float]]:
     interior = sum((h / 2 - z) ** 2 / (ei / a) for z in zs[1:-1])
     f_end = 1.0 / cfg.storey_stiffness_N_m[storey] - interior
     k_end = 2 * (h / 2) ** 2 / f_end
-    return [(z, k_end if i in (0, n) else ei / a) for i, z in enumerate(zs)]
+    k_int = ei / a
+    f = cfg.ei_factor[storey]
+    if f != 1.0:  # EI change: the column part of the end hinges and the interior hinges
+        k_end = 1.0 / (1.0 / k_end - (a / 2) / ei + (a / 2) / (f * ei))
+        k_int = f * ei / a
+    kc = cfg.connection_stiffness_Nm_rad[storey]
+    if math.isfinite(kc):  # an extra connection spring in series with each end hinge
+        k_end = 1.0 / (1.0 / k_end + 1.0 / kc)
+    return [(z, k_end if i in (0, n) else k_int) for i, z in enumerate(zs)]
 
 
 def _xml(cfg: ColumnRigConfig) -> tuple[str, list[str]]:
     h, n = cfg.storey_height_m, cfg.n_segments
     a = h / n
     seg_mass = cfg.column_mass_per_m_kg * a
-    my = cfg.first_yield_moment_Nm
     body_open, tendons, hinge_names, beam_rot = [], [], [], [[], []]
     depth = 0
     for s in range(2):
+        my = cfg.storey_first_yield_moment_Nm(s)
         for i, (_z, k) in enumerate(_hinges(cfg, s)):
             name = f"s{s + 1}h{i}"
             hinge_names.append(name)
@@ -359,7 +406,11 @@ class ColumnRig:
         """
         for n in names:
             self._check(n)
-        k1, k2 = self.config.storey_stiffness_N_m
+        cfg = self.config
+        if cfg.ei_factor == (1.0, 1.0) and all(map(math.isinf, cfg.connection_stiffness_Nm_rad)):
+            k1, k2 = cfg.storey_stiffness_N_m
+        else:  # a changed column or connection (vlab.discrepancy.column)
+            k1, k2 = (cfg.elastic_storey_stiffness_N_m(s) for s in (0, 1))
         K = np.array([[k1 + k2, -k2], [-k2, k2]])
         idx = [self.interface_names.index(n) for n in names]
         K = K[np.ix_(idx, idx)]
@@ -384,13 +435,23 @@ class ColumnRig:
         self._check(name)
         self.data.ctrl[self._motor[name]] = force_N
 
-    def prescribe(self, name: str, disp_m: float) -> None:
-        """Drive a beam to ``disp_m`` (m) through a stiff position servo (2e8 N/m)."""
+    def prescribe(self, name: str, disp_m: float, vel_m_s: float = 0.0) -> None:
+        """Drive a beam to ``disp_m`` (m) through a stiff position servo (2e8 N/m).
+
+        ``vel_m_s`` (m/s), when given, is fed forward (the set point leads by
+        :attr:`servo_lead_s` times it), so the beam follows a moving target
+        without the servo's velocity lag.
+        """
         self._check(name)
         i = self._servo[name]
         self.model.actuator_gainprm[i, 0] = self._kp
         self.model.actuator_biasprm[i, 1:3] = (-self._kp, -self._kv)
-        self.data.ctrl[i] = disp_m
+        self.data.ctrl[i] = disp_m + self.servo_lead_s * vel_m_s if vel_m_s else disp_m
+
+    @property
+    def servo_lead_s(self) -> float:
+        """Velocity feed-forward time of the beam position servos, ``kv / kp`` (s)."""
+        return self._kv / self._kp
 
     def release(self, name: str) -> None:
         """Switch the servo of ``name`` off (force control only)."""

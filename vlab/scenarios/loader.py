@@ -86,7 +86,8 @@ SCHEMA: dict[str, tuple[tuple[type, ...], str]] = {
     ),
     "excitation.record": ((str,), "ground-motion record name or CSV path"),
     "excitation.scale": (NUM, "ground-motion amplitude scale"),
-    "compensation.predictor": ((str,), "none | poly3 | lsq | lpa | laguerre"),
+    "compensation.predictor": ((str,), "none | poly3 | poly3-fb | poly3-fb2 (section 2.3.2) "
+                                          "| lsq | lpa | laguerre"),
     "compensation.estimator": (
         (str,),
         "constant | darby | modified-darby | zero-crossing | pre-recorded",
@@ -135,9 +136,31 @@ SCHEMA.update({
 
 SCHEMA["discrepancy.twin"] = ((str,), "twin kind: carriages (default) | actuator | column")
 # ---- actuator discrepancy block (issue 8, discrepancy.twin = actuator; vlab/discrepancy) ----
+SCHEMA.update({
+    **{f"discrepancy.sensor.act1_disp.{p}": (NUM, f"{p} of the act1_disp sensor ({unit})")
+       for p, unit in (("delay_s", "s"), ("gain", "-"), ("offset", "m"))},
+    "discrepancy.actuator.command_delay_s": (NUM, "extra command-path latency of act1, s"),
+    "discrepancy.actuator.valve_v_max_m_s": (NUM, "valve flow limit of act1 as no-load "
+                                                  "piston speed, m/s"),
+})
 # ---- end actuator discrepancy block ----
 
 # ---- column discrepancy block (issue 8, discrepancy.twin = column; vlab/discrepancy) ----
+# ColumnRigConfig fields of the column twin (vlab.discrepancy.column_twin.RIG_KEYS)
+SCHEMA.update({
+    "rig.storey_stiffness_N_m": (LIST, "column: linear storey stiffnesses, N/m "
+                                       "(two; 702e3, 693e3)"),
+    "rig.ei_factor": (LIST, "column: factor on the column EI per storey (two; 1 = nominal)"),
+    "rig.connection_stiffness_Nm_rad": (LIST, "column: extra end-connection rotational "
+                                        "stiffness per storey, N m/rad (two; 1e30 = none)"),
+    "rig.storey_fy_MPa": (LIST, "column: yield stress per storey, MPa (two)"),
+    "rig.fy_MPa": (NUM, "column: yield stress of both storeys, MPa (340)"),
+    "rig.bearing_friction_N": (NUM, "column: ball-bearing friction under the beam 2, N (2)"),
+    "rig.beam_mass_kg": (NUM, "column: floor-beam mass, kg (14)"),
+    "rig.hinge_damping_s": (NUM, "column: stiffness-proportional hinge damping time, s"),
+    **{f"discrepancy.sensor.act2_force.{p}": (NUM, f"{p} of the act2_force sensor ({unit})")
+       for p, unit in (("delay_s", "s"), ("gain", "-"), ("offset", "N"))},
+})
 # ---- end column discrepancy block ----
 
 # ---- compensation algorithm keys (docs/compensation.md) ----

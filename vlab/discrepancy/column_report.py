@@ -1,0 +1,128 @@
+"""Outputs of the column discrepancy workflow: ``model.toml`` and ``report.html``.
+
+Rendered in memory (the caller writes them); the report is self-contained
+(matplotlib figures as base64 PNG, :func:`vlab.discrepancy.report._png`).
+"""
+
+from __future__ import annotations
+
+import html
+import json
+from pathlib import Path
+
+import numpy as np
+
+from vlab.discrepancy.column_twin import COMPARED, RIG_KEYS
+from vlab.discrepancy.data import Measured
+from vlab.discrepancy.report import _png, _toml_value
+from vlab.discrepancy.twin import SENSOR_EFFECTS
+
+__all__ = ["model_toml", "render_report"]
+
+
+def model_toml(result, scenario_values: dict) -> str:
+    """The updated column twin as a scenario file (loadable with ``--scenario``).
+
+    The scenario's keys are kept; ``rig.<key>`` (:data:`RIG_KEYS`) carries the
+    twin with its physical effects, ``discrepancy.sensor.<channel>.*`` the
+    sensor effects.
+    """
+    twin = result.twin
+    values = {k: v for k, v in scenario_values.items()
+              if not k.startswith("discrepancy.sensor.") and not (
+                  k.startswith("rig.") and k[4:] in RIG_KEYS)}
+    for k, v in twin.rig_values().items():
+        values[f"rig.{k}"] = v
+    for e in twin.effects:
+        if e.effect in SENSOR_EFFECTS:
+            (p, v), = e.parameters.items()
+            values[f"discrepancy.sensor.{e.where}.{p}"] = float(v)
+    values["description"] = (f"{scenario_values.get('description', '')} + "
+                             f"{len(result.effects)} effect(s) found by vlab discrepancy").strip()
+    tables: dict[str, dict] = {}
+    top = {}
+    for k, v in values.items():
+        if "." in k:
+            head, tail = k.rsplit(".", 1)
+            tables.setdefault(head, {})[tail] = v
+        else:
+            top[k] = v
+    lines = ["# updated column twin written by `vlab discrepancy` (issue 8)"]
+    lines += [f"{k} = {_toml_value(v)}" for k, v in top.items()]
+    for head in sorted(tables):
+        lines.append(f"\n[{head}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in tables[head].items()]
+    lines.append("\n# effects: " + "; ".join(
+        f"{e.effect} at {e.where} {e.as_dict()['parameters']}" for e in twin.effects))
+    return "\n".join(lines) + "\n"
+
+
+def render_report(meas: Measured, result) -> str:
+    """Self-contained HTML: force histories and storey loops before/after, evidence per round."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figs = []
+    fig, axes = plt.subplots(2, 1, figsize=(10, 4), sharex=True)
+    for ax, c in zip(axes, COMPARED, strict=True):
+        ax.plot(meas.t_s, meas.channels[c] - result.sim_before[c], "r", lw=0.5,
+                label="residual, nominal twin")
+        ax.plot(meas.t_s, meas.channels[c] - result.sim_after[c], "b", lw=0.5,
+                label="residual, updated twin")
+        ax.set_ylabel(f"{c} (N)", fontsize=7)
+    axes[0].legend(fontsize=7, loc="upper left")
+    axes[-1].set_xlabel("t (s)")
+    figs.append(("Load-cell residuals", _png(fig)))
+    x1, x2 = meas.channels["act1_disp"], meas.channels["act2_disp"]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    for ax, s, drift in ((axes[0], 0, x1), (axes[1], 1, x2 - x1)):
+        def shear(ch, s=s):
+            return ch["act2_force"] + (ch["act1_force"] if s == 0 else 0.0)
+        ax.plot(drift * 1e3, shear(meas.channels) / 1e3, "k", lw=0.6, label="measured")
+        ax.plot(drift * 1e3, shear(result.sim_before) / 1e3, "r", lw=0.5, alpha=0.7,
+                label="nominal twin")
+        ax.plot(drift * 1e3, shear(result.sim_after) / 1e3, "b--", lw=0.5, label="updated twin")
+        ax.set_xlabel(f"storey {s + 1} drift (mm)")
+        ax.set_ylabel("storey shear (kN)")
+    axes[0].legend(fontsize=7)
+    figs.append(("Storey shear vs drift (Figure 7.8)", _png(fig)))
+    f = result.findings()
+    def cg(sim, c):
+        return float(np.sqrt(np.mean((meas.channels[c] - sim[c]) ** 2)) / result.noise[c])
+
+    chan_rows = "".join(
+        f"<tr><td>{c}</td><td>{result.noise[c]:.3g}</td><td>{cg(result.sim_before, c):.2f}"
+        f"</td><td>{cg(result.sim_after, c):.2f}</td></tr>" for c in COMPARED)
+    ev = []
+    for i, rnd in enumerate(result.rounds, start=1):
+        scr = "".join(f"<tr><td>{d['effect']}</td><td>{d['where']}</td>"
+                      f"<td>{d['reduction']:.3f}</td></tr>" for d in rnd["screened"])
+        tried = "".join(
+            f"<tr><td>{d['effect']}</td><td>{d['where']}</td>"
+            f"<td>{html.escape(json.dumps(d['parameters']))}</td><td>{d['gap_val']:.3f}</td>"
+            f"<td>{d['criterion_change']:.1f}</td></tr>" for d in rnd["tried"][:12])
+        ch = rnd.get("chosen")
+        chosen = ("none (stop)" if ch is None else
+                  f"<b>{ch.effect}</b> at <b>{ch.where}</b> "
+                  f"{html.escape(json.dumps(ch.as_dict()['parameters']))}, gap "
+                  f"{rnd['gap_before']:.3f} &rarr; {rnd['gap_after']:.3f}")
+        amb = rnd.get("indistinguishable_from")
+        if amb:
+            chosen += f" (indistinguishable from {html.escape(', '.join(amb))})"
+        ev.append(f"<h3>Round {i}</h3><p>Chosen: {chosen}</p><table><tr><th>screened</th>"
+                  f"<th>where</th><th>residual explained (linearised)</th></tr>{scr}</table>"
+                  "<table><tr><th>fitted</th><th>where</th><th>parameters</th>"
+                  f"<th>held-back gap</th><th>&Delta;J</th></tr>{tried}</table>")
+    body = "".join(f"<h2>{t}</h2>{img}" for t, img in figs)
+    return ("<!doctype html><html><head><meta charset='utf-8'><title>vlab discrepancy "
+            "(column)</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+            "table{border-collapse:collapse;margin:6px 0}td,th{border:1px solid #ccc;"
+            "padding:2px 6px;font-size:12px}</style></head><body>"
+            f"<h1>Model discrepancy, column rig: {html.escape(Path(meas.source).name)}</h1>"
+            f"<p>gap {f['gap_before']:.3f} &rarr; {f['gap_after']:.3f} "
+            f"({html.escape(f['conclusion'])}); 1 is the sensor-noise level.</p>"
+            "<table><tr><th>channel</th><th>noise RMS (N)</th><th>gap before</th>"
+            f"<th>gap after</th></tr>{chan_rows}</table>{body}<h2>Evidence per round</h2>"
+            f"{''.join(ev)}</body></html>")
