@@ -132,13 +132,21 @@ def test_preliminary_full_sweep_poly3_at_5_3_ms_tracks_the_desired_output():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="vlab: Darby-type updates drift below the constant estimate in "
-                          "test B (docs/scenarios.md)", strict=True)
-@pytest.mark.parametrize("estimator", ["modified-darby", "darby"])
+@pytest.mark.parametrize("estimator", ["modified-darby", "darby", "zero-crossing"])
 def test_adaptive_estimators_beat_the_constant_estimate_in_test_b(estimator):
+    """With test B's gains (a fifth of test A's, below the gap harmonics) and one
+    amplitude factor per side of the compression-only gapped spring (scenario file)."""
     const = _run("test-b")
     res = _run("test-b", f"compensation.estimator={estimator}")
-    assert res.status == "completed" and _rms(res) < _rms(const)
+    assert res.status == "completed" and _rms(res) < 0.95 * _rms(const)
+
+
+@pytest.mark.slow
+def test_test_a_gains_are_too_high_for_test_b():
+    """Section 5.3.3: the Darby gains "can not be set as high as they were for test A"."""
+    res = _run("test-b", "compensation.estimator=modified-darby", "compensation.darby_gain=0.5",
+               "compensation.darby_cp_s_per_m=0.5")
+    assert res.status == "aborted" or _rms(res) > _rms(_run("test-b"))
 
 
 @pytest.mark.slow

@@ -143,8 +143,14 @@ class _DarbyFamily(_Estimator):
     give the measured factor ``a = (peak_act / peak_des) A_c`` (Eq. 4.1).
     ``A_c`` is the factor that the command executed at the actual peak was
     divided by, i.e. the estimate returned ``k = round((delta + T) / T)`` steps
-    earlier.  The update is ``A <- A + C_a (a - A)``, limited to
-    ``max_amplitude_step``.  Peaks of the half-cycle are used rather than every
+    earlier.  The update is ``A <- A + C_a (a_t - A)``, limited to
+    ``max_amplitude_step``; with one factor (``amplitude_sides = 1``) the target
+    ``a_t`` is the mean of the latest measurement on each side of ``d0`` (one
+    full cycle), so that an amplitude error that differs between the two sides
+    is averaged rather than chased: tracking the last half-cycle's ``a`` with
+    ``C_a = 0.5`` makes ``A`` alternate by a third of the side difference, in
+    anti-phase with the side it is applied to (4/3 of the error of the mean).
+    Peaks of the half-cycle are used rather than every
     main-step sign change of ``d_des``: harmonics (a gapped spring, test B) or
     a higher mode (test C) make shoulders and wiggles that are not peaks, and
     there the ratio is dominated by the residual delay.  The quarter-peak
@@ -179,7 +185,9 @@ class _DarbyFamily(_Estimator):
         self._prev_des: np.ndarray | None = None
         # amplitude factor per side of d0: row 0 below, row 1 above (equal if sides == 1)
         self._amp_side = np.vstack([self._amp, self._amp])
-        self._a_meas = self._amp_side.copy()  # last measured factor per side (unfiltered)
+        self._a_meas = self._amp_side.copy()  # measured factor used, per side (unfiltered)
+        self._a_peak = self._amp_side.copy()  # latest peak measurement on each side
+        self._seen = np.zeros((2, self.n), dtype=bool)  # side measured at least once
         self._side = np.zeros(self.n)  # +1 / -1 beyond the band, 0 not yet out of it
         self._pk_des = np.zeros(self.n)  # largest |x_des| of the current half-cycle (signed)
         self._pk_act = np.zeros(self.n)
@@ -218,10 +226,16 @@ class _DarbyFamily(_Estimator):
             lim = self.limits
             a_meas = self._pk_amp * self._pk_act / np.where(ended, self._pk_des, 1.0)
             for j in np.flatnonzero(ended & np.isfinite(a_meas)):
-                r = int(self._pk_des[j] > 0) if self.sides == 2 else slice(None)
-                self._a_meas[r, j] = np.clip(a_meas[j], lim.amplitude_min, lim.amplitude_max)
+                s = int(self._pk_des[j] > 0)
+                self._a_peak[s, j] = np.clip(a_meas[j], lim.amplitude_min, lim.amplitude_max)
+                self._seen[s, j] = True
+                if self.sides == 2:
+                    r, target = s, self._a_peak[s, j]
+                else:  # one factor: the mean of the latest peak on each side (a full cycle)
+                    r, target = slice(None), float(np.mean(self._a_peak[self._seen[:, j], j]))
+                self._a_meas[r, j] = target
                 old = self._amp_side[r, j]
-                step = np.clip(self.ca * (a_meas[j] - old), -lim.max_amplitude_step,
+                step = np.clip(self.ca * (target - old), -lim.max_amplitude_step,
                                lim.max_amplitude_step)
                 self._amp_side[r, j] = np.clip(old + step, lim.amplitude_min, lim.amplitude_max)
         new_half = side != self._side
