@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 from vlab.cli import main
-from vlab.cli.discrepancy import settings_from_scenario
 from vlab.discrepancy.actuator import run_actuator_workflow, twin_from_scenario
 from vlab.discrepancy.actuator_twin import ACT_MATRIX, replay_actuator, synthetic_record, write_csv
 from vlab.discrepancy.localise import gap
+from vlab.discrepancy.workflow import settings_from_scenario
 from vlab.scenarios.loader import load_scenario
 
 SCENARIO = "discrepancy-actuator"

@@ -171,7 +171,7 @@ _TWINS = {"stiffness_change", "connection_flexibility"}
 @pytest.mark.slow
 @pytest.mark.parametrize("case", list(MATRIX))
 def test_matrix(case):
-    from vlab.cli.discrepancy import settings_from_scenario
+    from vlab.discrepancy.workflow import settings_from_scenario
     from vlab.scenarios.loader import load_scenario
 
     hidden, sensor, kw, expect = MATRIX[case]

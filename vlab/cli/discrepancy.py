@@ -13,6 +13,7 @@ from __future__ import annotations
 import sys
 
 from vlab.core.errors import ScenarioError
+from vlab.discrepancy.workflow import settings_from_scenario
 
 __all__ = ["COMMAND", "HELP", "RIG_WORKFLOWS", "add_arguments", "handle",
            "settings_from_scenario", "twin_from_scenario"]
@@ -47,34 +48,6 @@ def twin_from_scenario(sc):
             name = {"delay_s": "sensor_delay", "gain": "sensor_gain", "offset": "sensor_offset"}
             effects.append(Effect(name[p], ch, {p: float(val)}))
     return Twin(base, effects)
-
-
-def settings_from_scenario(sc, max_effects: int | None = None):
-    """:class:`~vlab.discrepancy.workflow.Settings` from ``discrepancy.*`` keys."""
-    from vlab.discrepancy.workflow import Settings
-
-    s = Settings()
-    pos = {"max_effects": int, "noise_gap": float, "min_improvement": float,
-           "fit_window_s": float, "n_fit": int, "max_evaluations": int}
-    for key, typ in pos.items():
-        val = sc.get(f"discrepancy.{key}")
-        if val is not None:
-            if not val > 0 or (key == "min_improvement" and not val < 1):
-                raise ScenarioError(f"discrepancy.{key}", val, "must be > 0"
-                                    + (" and < 1" if key == "min_improvement" else ""))
-            setattr(s, key, typ(val))
-    for key, attr in (("fit_timestep_ms", "fit_timestep_s"),
-                      ("final_timestep_ms", "final_timestep_s")):
-        val = sc.get(f"discrepancy.{key}")
-        if val is not None:
-            if not 0 < val <= 1.0:
-                raise ScenarioError(f"discrepancy.{key}", val, "must be in (0, 1] ms")
-            setattr(s, attr, float(val) * 1e-3)
-    if max_effects is not None:
-        if max_effects < 0:
-            raise ScenarioError("--max-effects", max_effects, "must be >= 0")
-        s.max_effects = max_effects
-    return s
 
 
 #: ``discrepancy.twin`` of a scenario -> module with

@@ -60,7 +60,15 @@ from vlab.discrepancy.actuator_twin import (
 from vlab.discrepancy.candidates import sensor_candidates
 from vlab.discrepancy.data import Measured, estimate_noise, load_measured
 from vlab.discrepancy.twin import SENSOR_EFFECTS, Effect
-from vlab.discrepancy.workflow import Result, Round, Settings, _crit, _seg_gap, _segments
+from vlab.discrepancy.workflow import (
+    Result,
+    Round,
+    Settings,
+    _crit,
+    _seg_gap,
+    _segments,
+    settings_from_scenario,
+)
 
 __all__ = ["load_actuator_record", "model_toml", "run_actuator_workflow", "run_cli",
            "twin_from_scenario", "write_actuator_outputs"]
@@ -468,7 +476,6 @@ def write_actuator_outputs(out_dir, meas: Measured, result: Result, scenario_val
 
 def run_cli(sc, measured_path, out_dir, max_effects, log) -> dict:
     """Entry point of ``vlab discrepancy`` for ``discrepancy.twin = "actuator"``."""
-    from vlab.cli.discrepancy import settings_from_scenario
 
     twin = twin_from_scenario(sc)
     settings = settings_from_scenario(sc, max_effects)

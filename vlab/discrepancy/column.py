@@ -57,6 +57,7 @@ from vlab.discrepancy.workflow import (
     _residual_vector,
     _seg_gap,
     _segments,
+    settings_from_scenario,
 )
 
 __all__ = ["AMBIGUOUS_DJ", "OUTPUTS", "ColumnResult", "load_column", "run_cli",
@@ -323,7 +324,6 @@ def run_cli(sc, measured_path, out_dir, max_effects, log) -> dict:
     written at the end (temporary file, then rename), so bad input or a
     failure never leaves half a result folder.
     """
-    from vlab.cli.discrepancy import settings_from_scenario
     from vlab.discrepancy.column_report import model_toml, render_report
 
     if sc.get("rig.config", "column") != "column":

@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
+from vlab.core.errors import ScenarioError
 from vlab.discrepancy import localise
 from vlab.discrepancy.candidates import (
     Candidate,
@@ -53,7 +54,7 @@ from vlab.discrepancy.candidates import (
 from vlab.discrepancy.data import Measured, estimate_noise
 from vlab.discrepancy.twin import Effect, Twin, replay
 
-__all__ = ["Round", "Settings", "Result", "run_workflow"]
+__all__ = ["Round", "Settings", "Result", "run_workflow", "settings_from_scenario"]
 
 _BAND_HZ = 25.0
 
@@ -445,3 +446,35 @@ def run_workflow(meas: Measured, twin: Twin, settings: Settings | None = None,
                    "channels_before": localise.channel_gaps(meas, sim0, noise),
                    "channels_after": localise.channel_gaps(meas, sim, noise)}
     return result
+
+
+def settings_from_scenario(sc, max_effects: int | None = None):
+    """:class:`Settings` from a scenario's ``discrepancy.*`` keys (and ``--max-effects``).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the key and value that is out of range.
+    """
+    s = Settings()
+    pos = {"max_effects": int, "noise_gap": float, "min_improvement": float,
+           "fit_window_s": float, "n_fit": int, "max_evaluations": int}
+    for key, typ in pos.items():
+        val = sc.get(f"discrepancy.{key}")
+        if val is not None:
+            if not val > 0 or (key == "min_improvement" and not val < 1):
+                raise ScenarioError(f"discrepancy.{key}", val, "must be > 0"
+                                    + (" and < 1" if key == "min_improvement" else ""))
+            setattr(s, key, typ(val))
+    for key, attr in (("fit_timestep_ms", "fit_timestep_s"),
+                      ("final_timestep_ms", "final_timestep_s")):
+        val = sc.get(f"discrepancy.{key}")
+        if val is not None:
+            if not 0 < val <= 1.0:
+                raise ScenarioError(f"discrepancy.{key}", val, "must be in (0, 1] ms")
+            setattr(s, attr, float(val) * 1e-3)
+    if max_effects is not None:
+        if max_effects < 0:
+            raise ScenarioError("--max-effects", max_effects, "must be >= 0")
+        s.max_effects = max_effects
+    return s
