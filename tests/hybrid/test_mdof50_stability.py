@@ -29,7 +29,12 @@ MASSLESS = [
 ]
 
 
-def run(tmp_path, *overrides, duration=40.0):
+#: run length of the bounded-response checks, s (the 0-10 Hz sweep of the scenario over 20 s:
+#: 800 main steps at 25 ms; the full 40 s runs are benchmarks/chapter6.py and test_chapter6 -m slow)
+DURATION_S = 20.0
+
+
+def run(tmp_path, *overrides, duration=DURATION_S):
     out = tmp_path / "run"
     _, summary = run_scenario(
         "mdof50", [f"duration_s={duration}", "plant=ideal", *overrides], out, record=False
@@ -49,7 +54,7 @@ def reference(tmp_path_factory):
 def test_newmark_explicit_is_stable_at_10_ms(reference):
     summary, data = reference
     assert summary["status"] == "completed" and summary["stable"] is True
-    assert summary["sim_duration_s"] == pytest.approx(40.0)
+    assert summary["sim_duration_s"] == pytest.approx(DURATION_S)
     # bounded: the interface stays within a few times the 3 mm input
     assert 3e-3 < summary["actuators"]["act1"]["peak_disp_m"] < 10e-3
 
@@ -85,6 +90,7 @@ def test_alpha_osm_bounded_at_25_ms_with_the_physical_mass(tmp_path, reference):
     )
 
 
+@pytest.mark.slow  # the same mode by the loop model in 2 s: test_chapter6 (fast)
 @pytest.mark.parametrize("scheme", ["chang", "osm"])
 def test_physical_mass_mode_limits_chang_and_osm_at_25_ms(tmp_path, scheme):
     ok, _ = run(tmp_path / "20", f"integrator={scheme}", "main_step_ms=20", duration=30.0)

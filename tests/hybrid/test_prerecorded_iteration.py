@@ -1,6 +1,6 @@
 """Pre-recorded iteration with increasing amplitude (section 5.2.3.4, vlab/studies/prerecorded.py).
 
-The fast test runs test A shortened to 10 s (the 0-10 Hz sweep in 10 s): the
+The fast test runs test A shortened to 6 s (the 0-10 Hz sweep in 6 s): the
 iteration 0.5 -> 1.0 -> 1.0 against the one-pass procedure (constant at full
 amplitude, then pre-recorded).  The slow test is the full 40 s test A with
 0.25 -> 0.5 -> 1.0 -> 1.0.
@@ -12,7 +12,7 @@ import pytest
 from vlab.core.errors import ScenarioError
 from vlab.studies.prerecorded import amplitude_overrides, iterate_prerecorded
 
-SHORT = ["duration_s=10"]
+SHORT = ["duration_s=6"]
 
 
 def _rms(stage):
