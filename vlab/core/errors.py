@@ -24,7 +24,8 @@ class ScenarioError(VlabError, ValueError):
     key : str
         Dotted scenario key (e.g. ``"numerical.masses_kg"``) or argument name.
     value : object
-        The offending value, shown with ``repr``.
+        The offending value, shown with ``repr`` (beyond 80 characters its first
+        38 and last 39, so a long path keeps its file name).
     reason : str
         Short explanation, e.g. ``"must be > 0"``.
     """
@@ -34,8 +35,8 @@ class ScenarioError(VlabError, ValueError):
         self.value = value
         self.reason = reason
         text = repr(value)
-        if len(text) > 80:
-            text = text[:77] + "..."
+        if len(text) > 80:  # keep both ends: a long path ends in the file's name
+            text = text[:38] + "..." + text[-39:]
         super().__init__(f"{key} = {text}: {reason}")
 
 
