@@ -16,6 +16,7 @@ p ln(N_eff)``):
    stop with "no missing effect" when ``gap <= noise_gap``;
 2. screen the physical candidates on the training segments: the
    ``command_delay`` by the first-order expansion ``r ~ -tau dy^/dt`` of
+   both channels (no replay), ``command_gain`` by ``r ~ (g - 1) y^`` of
    both channels (no replay), ``coulomb_friction`` by one probe replay
    (``fc_N`` = the nominal seal Coulomb level) and the Gauss-Newton step
    on its sensitivity, ``valve_saturation`` by one probe replay at the
@@ -77,6 +78,7 @@ _SENSOR_KEY = {"sensor_delay": "delay_s", "sensor_gain": "gain", "sensor_offset"
 #: Scenario keys (``discrepancy.actuator.*``) of the physical effects kept out of
 #: the plant keys; ``coulomb_friction`` is written into ``actuator.seal_*``.
 _PHYS_KEY = {"command_delay": "discrepancy.actuator.command_delay_s",
+             "command_gain": "discrepancy.actuator.command_gain",
              "valve_saturation": "discrepancy.actuator.valve_v_max_m_s"}
 
 
@@ -99,6 +101,8 @@ def twin_from_scenario(sc) -> ActuatorTwin:
             val = float(sc.get(key))
             if eff == "valve_saturation" and not val > 0:
                 raise ScenarioError(key, val, "must be > 0 m/s")
+            if eff == "command_gain" and not 0.2 < val < 5.0:
+                raise ScenarioError(key, val, "must be in (0.2, 5) (a factor on the command)")
             effects.append(Effect(eff, "act1", {PHYSICAL[eff][1]: val}))
     twin = ActuatorTwin(values, effects)
     twin.plant(timestep_s=1e-4)  # validates the plant keys, naming them
@@ -186,17 +190,21 @@ def _screen(twin: ActuatorTwin, meas: Measured, sim: dict, noise: dict, train, t
     rr = max(float(r @ r), 1e-30)
     out = []
 
-    def linear(jac, name):
+    def linear(jac, name, base=0.0):
         jj = float(jac @ jac)
         if jj <= 0:
             return
         theta = float(jac @ r / jj)
-        out.append({"effect": name, "start": theta, "reduction": float((jac @ r) ** 2 / (jj * rr))})
+        out.append({"effect": name, "start": base + theta,
+                    "reduction": float((jac @ r) ** 2 / (jj * rr))})
 
     if "command_delay" not in have:  # r ~ -tau dy^/dt on both channels
         d = {c: -np.gradient(sim[c], meas.dt_s) for c in ACT_OUTPUTS}
         linear(_residual(meas, {c: meas.channels[c] - d[c] for c in d}, noise, train),
                "command_delay")
+    if "command_gain" not in have:  # r ~ (g - 1) y^ on both channels (a near-linear loop)
+        linear(_residual(meas, {c: meas.channels[c] - sim[c] for c in ACT_OUTPUTS}, noise, train),
+               "command_gain", base=1.0)
     if "coulomb_friction" not in have:
         probe = max(nominal_fc_N, 20.0)
         s = replay_actuator(twin.with_effect(Effect("coulomb_friction", "act1", {"fc_N": probe})),
@@ -226,6 +234,8 @@ def _fit_physical(twin: ActuatorTwin, cand: dict, meas, noise, train, settings: 
     # wanders far from it is compensating for something else)
     if name == "valve_saturation":
         lo, hi = 0.6, min(1.5, 0.99 * twin.no_load_velocity_m_s / x0)
+    elif name == "command_gain":
+        lo, hi = 0.8, 1.25
     else:
         lo, hi = 0.25, 3.0
         if name == "coulomb_friction" and x0 < 0:  # below the nominal level, not below zero

@@ -10,6 +10,11 @@ workflow adds:
 * ``command_delay`` at ``act1`` -- extra latency of the command path (the
   section 4.3 delay of the actuator is larger than the twin's): the logged
   command is replayed ``delay_s`` later;
+* ``command_gain`` at ``act1`` -- an amplitude factor of the command path
+  (a span error of the controller's command: the actuator executes
+  ``gain`` times the logged command; Eq. (4.1)'s amplitude factor when it is
+  constant); unlike a ``sensor_gain`` on ``act1_disp`` the piston really moves
+  less, so the load-cell force scales too;
 * ``coulomb_friction`` at ``act1`` -- extra seal Coulomb friction
   ``fc_N`` (``ActuatorParams.seal_coulomb_N`` and ``seal_static_N`` both
   raised by ``fc_N``, so the Stribeck excess is unchanged);
@@ -63,8 +68,8 @@ ACT_COMMAND = "act1_com"
 #: Compared channels and their units.
 ACT_OUTPUTS: dict[str, str] = {"act1_disp": "m", "act1_force": "N"}
 #: Physical effects of the actuator vocabulary -> (part, parameter).
-PHYSICAL = {"command_delay": ("act1", "delay_s"), "coulomb_friction": ("act1", "fc_N"),
-            "valve_saturation": ("act1", "v_max_m_s")}
+PHYSICAL = {"command_delay": ("act1", "delay_s"), "command_gain": ("act1", "gain"),
+            "coulomb_friction": ("act1", "fc_N"), "valve_saturation": ("act1", "v_max_m_s")}
 #: Scenario prefixes that build the plant.
 _PLANT_PREFIXES = ("rig.", "actuator.", "controller.", "interlock.")
 _GAIN_KEYS = ("p_gain", "i_gain_per_s", "d_gain_s", "dp_gain")
@@ -144,6 +149,11 @@ class ActuatorTwin:
         return float(sum(e.parameters["delay_s"] for e in self.effects
                          if e.effect == "command_delay"))
 
+    def command_gain(self) -> float:
+        """Product of the twin's ``command_gain`` factors (1 without one)."""
+        return float(np.prod([e.parameters["gain"] for e in self.effects
+                              if e.effect == "command_gain"]))
+
     def apply_sensors(self, sim: dict, dt_s: float) -> dict:
         """Sensor effects on simulated channels (``y = g x(t - tau) + o``)."""
         return Twin({}, [e for e in self.effects if e.effect in SENSOR_EFFECTS]).apply_sensors(
@@ -203,8 +213,8 @@ def replay_actuator(twin: ActuatorTwin, meas: Measured, stop: int | None = None,
     t_sub = t0 + (np.arange(n_sub) + 1) * sub - twin.command_delay_s()
     spline = CubicSpline(meas.t_s, meas.channels[ACT_COMMAND])
     t_end = float(meas.t_s[stop - 1])
-    cmd = np.where(t_sub < t0, meas.channels[ACT_COMMAND][0],
-                   spline(np.clip(t_sub, t0, t_end)))
+    cmd = twin.command_gain() * np.where(t_sub < t0, meas.channels[ACT_COMMAND][0],
+                                         spline(np.clip(t_sub, t0, t_end)))
     try:
         sim = _drive(plant, sub, n_sub, cmd, every)
     except TestAborted:
@@ -248,6 +258,7 @@ def synthetic_record(twin: ActuatorTwin, duration_s: float = 6.0, *, seed: int =
     shift = twin.command_delay_s()
     if shift:
         cmd = np.interp(t_sub - shift, t_sub, cmd, left=0.0)
+    cmd = twin.command_gain() * cmd  # the executed command; the log keeps the sent one
     sim = twin.apply_sensors(_drive(plant, sub, n_sub, cmd, every), dt_s)
     t = np.arange(n_log) * dt_s
     rng = np.random.default_rng(seed + 7919)
@@ -280,6 +291,8 @@ ACT_MATRIX = {
     "none_s11": ([], 11),
     "command_delay_2ms": ([_e("command_delay", "act1", delay_s=0.002)], 3),
     "command_delay_1ms": ([_e("command_delay", "act1", delay_s=0.001)], 4),
+    "command_gain_0p95": ([_e("command_gain", "act1", gain=0.95)], 5),
+    "command_gain_1p04": ([_e("command_gain", "act1", gain=1.04)], 7),
     "sensor_delay_disp_3ms": ([_e("sensor_delay", "act1_disp", delay_s=0.003)], 3),
     "sensor_gain_disp": ([_e("sensor_gain", "act1_disp", gain=1.05)], 3),
     "sensor_gain_force": ([_e("sensor_gain", "act1_force", gain=0.95)], 5),

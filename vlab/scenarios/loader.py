@@ -140,6 +140,7 @@ SCHEMA.update({
     **{f"discrepancy.sensor.act1_disp.{p}": (NUM, f"{p} of the act1_disp sensor ({unit})")
        for p, unit in (("delay_s", "s"), ("gain", "-"), ("offset", "m"))},
     "discrepancy.actuator.command_delay_s": (NUM, "extra command-path latency of act1, s"),
+    "discrepancy.actuator.command_gain": (NUM, "amplitude factor of the act1 command path (-)"),
     "discrepancy.actuator.valve_v_max_m_s": (NUM, "valve flow limit of act1 as no-load "
                                                   "piston speed, m/s"),
 })
