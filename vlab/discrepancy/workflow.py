@@ -264,12 +264,15 @@ def _fit_physical(cands: list, twin: Twin, meas: Measured, win, noise, train,
     return make(z), sim
 
 
-def _polish(new_effects: list, twin: Twin, meas: Measured, win, noise, train,
+def _polish(new_effects: list, twin: Twin, meas: Measured, win, noise,
             settings: Settings) -> tuple[Twin, list]:
     """Refine the parameters of every physical effect of the twin together with the
-    chosen one at the final MuJoCo step (least squares on the window after the
-    burn-in), removing the bias of the coarse fit step and letting effects
-    added earlier re-balance against the new ones.  Returns the refined base
+    chosen one at the final MuJoCo step (least squares on the samples ``win``
+    after a 0.5 s burn-in), removing the bias of the coarse fit step and letting
+    effects added earlier re-balance against the new ones.  The workflow passes
+    the whole record, replayed from rest: a window starting mid-record starts
+    from a state estimated from noisy data, and that transient biased sharp
+    effects (a 1.5 mm stop came out 1 % short, gap 3.6 instead of 1.1).  Returns the refined base
     twin (earlier effects) and the refined new effects."""
     effects = [*twin.effects, *new_effects]
     phys = [i for i, e in enumerate(effects) if not e.effect.startswith("sensor_")]
@@ -287,7 +290,7 @@ def _polish(new_effects: list, twin: Twin, meas: Measured, win, noise, train,
                 out[i].effect in ("gap", "hysteresis")) else v
         return out
 
-    mask = train | ~train
+    mask = np.ones(win[1] - win[0], dtype=bool)
     mask[:int(round(0.5 / meas.dt_s))] = False
     base = Twin(dict(twin.base), [])
     n = len(keys)
@@ -406,7 +409,7 @@ def run_workflow(meas: Measured, twin: Twin, settings: Settings | None = None,
         if best is None:
             say(f"no candidate improves the held-back gap {g_val0:.3f} enough: stop")
             break
-        polished_twin, chosen = _polish(best[0], twin, meas, win, noise, train, settings)
+        polished_twin, chosen = _polish(best[0], twin, meas, (0, meas.n), noise, settings)
         trial = polished_twin
         for e in chosen:
             trial = trial.with_effect(e)
