@@ -43,7 +43,6 @@ p ln(N_eff)``):
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares, minimize_scalar
@@ -433,7 +432,7 @@ def model_toml(twin: ActuatorTwin, scenario_values: dict, result: Result) -> str
     the command delay and valve limit into ``discrepancy.actuator.*``; the
     sensor effects into ``discrepancy.sensor.<channel>.*``.
     """
-    from vlab.discrepancy.report import _toml_value
+    from vlab.discrepancy.report import scenario_toml
 
     values = {k: v for k, v in scenario_values.items()
               if not (k.startswith("discrepancy.sensor.") and k.split(".")[2] in ACT_OUTPUTS)
@@ -450,37 +449,19 @@ def model_toml(twin: ActuatorTwin, scenario_values: dict, result: Result) -> str
                                                          values["actuator.seal_coulomb_N"]))
         else:
             values[_PHYS_KEY[e.effect]] = float(e.parameters[PHYSICAL[e.effect][1]])
-    values["description"] = (f"{scenario_values.get('description', '')} + "
-                             f"{len(result.effects)} effect(s) found by vlab discrepancy").strip()
-    tables: dict[str, dict] = {}
-    top = {}
-    for k, v in values.items():
-        head, _, tail = k.rpartition(".")
-        (tables.setdefault(head, {}) if head else top)[tail if head else k] = v
-    lines = ["# updated actuator twin written by `vlab discrepancy` (issue 8)"]
-    lines += [f"{k} = {_toml_value(v)}" for k, v in top.items()]
-    for head in sorted(tables):
-        lines.append(f"\n[{head}]")
-        lines += [f"{k} = {_toml_value(v)}" for k, v in tables[head].items()]
-    lines.append("\n# effects: " + "; ".join(
-        f"{e.effect} at {e.where} {e.as_dict()['parameters']}" for e in twin.effects))
-    return "\n".join(lines) + "\n"
+    return scenario_toml(values, scenario_values, len(result.effects), twin.effects,
+                         "actuator twin")
 
 
 def write_actuator_outputs(out_dir, meas: Measured, result: Result, scenario_values: dict) -> dict:
     """Render in memory, then write ``findings.json``, ``report.html``, ``model.toml``."""
-    from vlab.discrepancy.report import render_report
+    from vlab.discrepancy.report import render_report, write_texts
 
     findings = result.findings()
     texts = {"findings.json": json.dumps(findings, indent=1, default=float) + "\n",
              "model.toml": model_toml(result.twin, scenario_values, result),
              "report.html": render_report(meas, result)}
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    for name, text in texts.items():
-        tmp = out / f".{name}.tmp"
-        tmp.write_text(text)
-        tmp.replace(out / name)
+    write_texts(out_dir, texts)
     return findings
 
 

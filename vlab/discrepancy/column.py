@@ -41,7 +41,6 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -325,6 +324,7 @@ def run_cli(sc, measured_path, out_dir, max_effects, log) -> dict:
     failure never leaves half a result folder.
     """
     from vlab.discrepancy.column_report import model_toml, render_report
+    from vlab.discrepancy.report import write_texts
 
     if sc.get("rig.config", "column") != "column":
         raise ScenarioError("rig.config", sc.get("rig.config"),
@@ -338,11 +338,6 @@ def run_cli(sc, measured_path, out_dir, max_effects, log) -> dict:
     texts = {"findings.json": json.dumps(findings, indent=1, default=float) + "\n",
              "model.toml": model_toml(result, sc.values),
              "report.html": render_report(meas, result)}
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    for name, text in texts.items():
-        tmp = out / f".{name}.tmp"
-        tmp.write_text(text)
-        tmp.replace(out / name)
+    write_texts(out_dir, texts)
     return findings
 

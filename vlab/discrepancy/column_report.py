@@ -14,7 +14,7 @@ import numpy as np
 
 from vlab.discrepancy.column_twin import COMPARED, RIG_KEYS
 from vlab.discrepancy.data import Measured
-from vlab.discrepancy.report import _png, _toml_value
+from vlab.discrepancy.report import _png, scenario_toml
 from vlab.discrepancy.twin import SENSOR_EFFECTS
 
 __all__ = ["model_toml", "render_report"]
@@ -37,24 +37,8 @@ def model_toml(result, scenario_values: dict) -> str:
         if e.effect in SENSOR_EFFECTS:
             (p, v), = e.parameters.items()
             values[f"discrepancy.sensor.{e.where}.{p}"] = float(v)
-    values["description"] = (f"{scenario_values.get('description', '')} + "
-                             f"{len(result.effects)} effect(s) found by vlab discrepancy").strip()
-    tables: dict[str, dict] = {}
-    top = {}
-    for k, v in values.items():
-        if "." in k:
-            head, tail = k.rsplit(".", 1)
-            tables.setdefault(head, {})[tail] = v
-        else:
-            top[k] = v
-    lines = ["# updated column twin written by `vlab discrepancy` (issue 8)"]
-    lines += [f"{k} = {_toml_value(v)}" for k, v in top.items()]
-    for head in sorted(tables):
-        lines.append(f"\n[{head}]")
-        lines += [f"{k} = {_toml_value(v)}" for k, v in tables[head].items()]
-    lines.append("\n# effects: " + "; ".join(
-        f"{e.effect} at {e.where} {e.as_dict()['parameters']}" for e in twin.effects))
-    return "\n".join(lines) + "\n"
+    return scenario_toml(values, scenario_values, len(result.effects), twin.effects,
+                         "column twin")
 
 
 def render_report(meas: Measured, result) -> str:

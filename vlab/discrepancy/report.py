@@ -19,7 +19,7 @@ from vlab.discrepancy.data import Measured
 from vlab.discrepancy.twin import RIG_KEYS, SENSOR_EFFECTS, Twin
 from vlab.discrepancy.workflow import Result
 
-__all__ = ["model_toml", "render_report", "write_outputs"]
+__all__ = ["model_toml", "render_report", "scenario_toml", "write_outputs", "write_texts"]
 
 
 def _toml_value(v) -> str:
@@ -30,6 +30,47 @@ def _toml_value(v) -> str:
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     return repr(float(v)) if isinstance(v, float) else str(v)
+
+
+def scenario_toml(values: dict, scenario_values: dict, n_found: int, effects: list,
+                  kind: str) -> str:
+    """Render the updated twin's flat ``section.key`` values as a scenario file.
+
+    Shared by the three twins' ``model_toml``: sets the description (the
+    scenario's plus ``n_found``, the number of effects found), writes the
+    top-level keys, then one ``[section]`` table per dotted prefix (sorted),
+    and lists ``effects`` (the twin's) in a closing comment.
+    """
+    values = dict(values)
+    values["description"] = (f"{scenario_values.get('description', '')} + "
+                             f"{n_found} effect(s) found by vlab discrepancy").strip()
+    tables: dict[str, dict] = {}
+    top = {}
+    for k, v in values.items():
+        if "." in k:
+            head, tail = k.rsplit(".", 1)
+            tables.setdefault(head, {})[tail] = v
+        else:
+            top[k] = v
+    lines = [f"# updated {kind} written by `vlab discrepancy` (issue 8)"]
+    lines += [f"{k} = {_toml_value(v)}" for k, v in top.items()]
+    for head in sorted(tables):
+        lines.append(f"\n[{head}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in tables[head].items()]
+    lines.append("\n# effects: " + "; ".join(
+        f"{e.effect} at {e.where} {e.as_dict()['parameters']}" for e in effects))
+    return "\n".join(lines) + "\n"
+
+
+def write_texts(out_dir: str | Path, texts: dict[str, str]) -> None:
+    """Write rendered files into ``out_dir``, each through a temporary file and a rename,
+    so a failure never leaves a half-written result."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, text in texts.items():
+        tmp = out / f".{name}.tmp"
+        tmp.write_text(text)
+        tmp.replace(out / name)
 
 
 def model_toml(twin: Twin, scenario_values: dict, result: Result) -> str:
@@ -51,26 +92,7 @@ def model_toml(twin: Twin, scenario_values: dict, result: Result) -> str:
             name = e.effect.split("_", 1)[1]
             unit = {"delay": "delay_s", "gain": "gain", "offset": "offset"}[name]
             values[f"discrepancy.sensor.{e.where}.{unit}"] = float(e.parameters[unit])
-    values["description"] = (f"{scenario_values.get('description', '')} + "
-                             f"{len(result.effects)} effect(s) found by vlab discrepancy").strip()
-    tables: dict[str, dict] = {}
-    top = {}
-    for k, v in values.items():
-        if "." in k:
-            head, tail = k.rsplit(".", 1)
-            tables.setdefault(head, {})[tail] = v
-        else:
-            top[k] = v
-    lines = ["# updated twin written by `vlab discrepancy` (issue 8)"]
-    for k, v in top.items():
-        lines.append(f"{k} = {_toml_value(v)}")
-    for head in sorted(tables):
-        lines.append(f"\n[{head}]")
-        for k, v in tables[head].items():
-            lines.append(f"{k} = {_toml_value(v)}")
-    lines.append("\n# effects: " + "; ".join(
-        f"{e.effect} at {e.where} {e.as_dict()['parameters']}" for e in twin.effects))
-    return "\n".join(lines) + "\n"
+    return scenario_toml(values, scenario_values, len(result.effects), twin.effects, "twin")
 
 
 def _png(fig) -> str:
@@ -172,10 +194,5 @@ def write_outputs(out_dir: str | Path, meas: Measured, result: Result,
     texts = {"findings.json": json.dumps(findings, indent=1, default=float) + "\n",
              "model.toml": model_toml(result.twin, scenario_values, result),
              "report.html": render_report(meas, result)}
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    for name, text in texts.items():
-        tmp = out / f".{name}.tmp"
-        tmp.write_text(text)
-        tmp.replace(out / name)
+    write_texts(out_dir, texts)
     return findings
