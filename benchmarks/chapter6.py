@@ -6,7 +6,7 @@ Usage::
     python benchmarks/chapter6.py --study mdof10  # one study
     python benchmarks/chapter6.py --quick         # the test suite's short runs
     python benchmarks/chapter6.py --cache DIR     # reuse / store results as DIR/<study>.pkl
-    python benchmarks/chapter6.py --study mdof50-loop  # issue 6: spectral radius of the
+    python benchmarks/chapter6.py --study mdof50-loop  # spectral radius of the
                                                        # linear hybrid loop (no runs, ~1 min)
 
 The cases run on Dask (processes, one per core): see

@@ -1,4 +1,4 @@
-"""Issue 8 on the actuator alone: command vs measured displacement and force.
+"""The discrepancy workflow on the actuator alone: command vs measured displacement and force.
 
 Synthetic records come from the servo-hydraulic MuJoCo plant of the
 ``discrepancy-actuator`` scenario (47 kg / 65 N/mm SDOF specimen, 3 s sine

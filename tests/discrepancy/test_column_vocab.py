@@ -1,4 +1,4 @@
-"""The discrepancy workflow on the column rig (issue 8, chapter 7): vocabulary, fits, CLI.
+"""The discrepancy workflow on the column rig (chapter 7): vocabulary, fits, CLI.
 
 Synthetic records from the MuJoCo column rig with a hidden effect
 (:mod:`vlab.discrepancy.column_synthetic`: quasi-static storey drifts growing

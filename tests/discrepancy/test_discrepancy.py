@@ -1,7 +1,7 @@
-"""Issue 8: the model-discrepancy workflow names the missing effect and shrinks the gap.
+"""The model-discrepancy workflow names the missing effect and shrinks the gap.
 
 Synthetic records come from the MuJoCo rig with a known hidden effect
-(sine sweep, issue-8 noise levels); the lab examples are checked against
+(sine sweep, docs/discrepancy.md noise levels); the lab examples are checked against
 their own answers file.  Full workflows on 30 s records are slow.
 """
 
@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import vlab.data
 from vlab.cli import main
 from vlab.discrepancy.candidates import physical_candidates, screen
 from vlab.discrepancy.data import load_measured
@@ -19,7 +20,8 @@ from vlab.discrepancy.synthetic import MATRIX, case_record, synthetic_record, wr
 from vlab.discrepancy.twin import Twin, replay
 from vlab.discrepancy.workflow import Settings, run_workflow
 
-DATA = Path(__file__).resolve().parents[3] / "shared" / "data" / "discrepancy"
+#: the example lab records shipped with vlab (vlab/data/discrepancy, with their answers)
+DATA = Path(vlab.data.__file__).parent / "discrepancy"
 FAST = Settings(max_effects=2, n_fit=2, max_evaluations=10, fit_window_s=5.0,
                 polish_evaluations=6)
 
@@ -115,7 +117,6 @@ def _answers():
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not DATA.is_dir(), reason="issue 8 example data not available")
 @pytest.mark.parametrize("example", ["example_none", "example_coulomb", "example_gap"])
 def test_lab_examples_against_their_answers(example, tmp_path):
     expect = _answers()[example]["effects"]

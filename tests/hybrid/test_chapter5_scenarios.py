@@ -1,4 +1,4 @@
-"""The Chapter 5 scenarios on the MuJoCo rig through the modelled actuators (issue 5).
+"""The Chapter 5 scenarios on the MuJoCo rig through the modelled actuators (sections 5.3.2-5.3.4).
 
 Section 3.3 (``preliminary``), section 4.2 (``delay-estimate``) and tests A, B
 and C of section 5.3.  The properties the thesis leaves open are chosen in the

@@ -117,7 +117,7 @@ def test_dof_scaling_wiring():
         assert r.sub_cpu_us_mean > 0 and np.isfinite(r.main_cpu_us_median)
 
 
-# ------------------------------------------- mdof50 at 25 ms: the linear hybrid loop (issue 6)
+# ------------------------------------------- mdof50 at 25 ms: the linear hybrid loop
 _PHYS = ("physical.masses_kg=[151.0]", "physical.springs_N_mm=[290.0, 317.0]",
          "physical.spring_damping_N_s_m=10.0")
 _MASSLESS = ("physical.masses_kg=[]", "physical.springs_N_mm=[151.4]")  # same static stiffness

@@ -78,7 +78,7 @@ def test_newmark_limit_is_25_ms():
 
 
 def test_linear_analysis_roof_peaks_and_tmd():
-    """Issue 6: a linear analysis of the stated properties gives ~120 mm at 40 %, ~180 at 60 %."""
+    """A linear analysis of the stated properties gives ~120 mm at 40 %, ~180 at 60 %."""
     r40, r60 = linear_reference(0.4), linear_reference(0.6)
     assert r40["peak_mm"]["floor20"] == pytest.approx(120.0, rel=0.03)
     assert r60["peak_mm"]["floor20"] == pytest.approx(1.5 * r40["peak_mm"]["floor20"], rel=1e-6)

@@ -41,7 +41,7 @@ peer = importlib.util.module_from_spec(_spec)
 sys.modules.setdefault("opensees_peer", peer)  # dataclasses look their module up there
 _spec.loader.exec_module(peer)
 
-TOL = 0.005  # the issue's 0.5 %
+TOL = 0.005  # 0.5 % (docs/peer-opensees.md)
 
 
 @pytest.fixture(scope="module")
@@ -110,7 +110,7 @@ def test_opensees_assembles_the_same_newmark_matrix(case):
 
 @pytest.mark.parametrize("name", list(peer.PAIRS))
 def test_peak_roof_and_rms_drift_agree(runs, name):
-    """Within 0.5 % (the issue); in fact to round-off: the difference equations are the same."""
+    """Within 0.5 %; in fact to round-off: the difference equations are the same."""
     mv, mo, dv, do = runs[name]
     assert mv["peak_roof_m"] == pytest.approx(mo["peak_roof_m"], rel=TOL)
     assert mv["rms_drift_m"] == pytest.approx(mo["rms_drift_m"], rel=TOL)  # every storey

@@ -1,9 +1,9 @@
-"""The discrepancy reference configuration (issue 8) and its hidden effects.
+"""The discrepancy reference configuration (docs/discrepancy.md) and its hidden effects.
 
 Nominal twin: act1 (0.23 kg load cell) - 65.2 - 85 kg - 44 - 85 kg - 44 - 85 kg -
 65.2 kN/m - ground; 15 N.s/m per spring, 60 N.s/m per bearing.  Each hidden
 effect is checked against its physical law on the MuJoCo model, and the
-nominal and gapped rigs reproduce the lab example data of issue 8.
+nominal and gapped rigs reproduce the lab example data (docs/discrepancy.md).
 """
 
 from pathlib import Path
@@ -13,13 +13,15 @@ import pytest
 from scipy.linalg import eigh
 from scipy.signal import find_peaks, savgol_filter
 
+import vlab.data
 from vlab.core import ScenarioError
 from vlab.rigs import CarriageRig, configs
 from vlab.rigs.configs import DISCREPANCY_RIG, discrepancy_rig
 from vlab.rigs.params import LOAD_CELL_REACTING_MASS_KG
 
 K = DISCREPANCY_RIG["springs_N_m"]
-DATA = Path(__file__).resolve().parents[3] / "shared" / "data" / "discrepancy"
+#: the example lab records shipped with vlab (vlab/data/discrepancy, with their answers)
+DATA = Path(vlab.data.__file__).parent / "discrepancy"
 STIFF_BEARINGS = {"bearing_damping_N_s_m": 3000.0}  # settles a static test in < 1 s
 
 
@@ -40,7 +42,7 @@ def _net_spring_force(r, carriage):
 
 
 # ---------------------------------------------------------------- nominal twin
-def test_nominal_twin_matches_issue_8():
+def test_nominal_twin_matches_the_reference_configuration():
     rig = _rig()
     cfg = rig.config
     assert [c.mass_kg for c in cfg.carriages] == [85.0, 85.0, 85.0]
@@ -77,7 +79,6 @@ def test_nominal_free_decay_frequencies_match_eigenvalues():
     np.testing.assert_allclose(peaks, f_exact, atol=0.1)
 
 
-@pytest.mark.skipif(not DATA.is_dir(), reason="issue 8 example data not available")
 @pytest.mark.parametrize("example, hidden", [
     ("example_none", {}),
     ("example_gap", {"gap_m": (-1.0, -1.0, 0.004), "gap_k_N_m": 3.0e5}),
@@ -100,7 +101,7 @@ def test_replay_of_lab_examples_at_the_noise_level(example, hidden):
             v = (xs[i + 1] - xs[i]) / (t[1] - t[0])
             rig.prescribe("act1", xs[i], v)
             rig.step(sub)
-    noise = {"c1_disp": 5e-6, "c2_disp": 5e-6, "c3_disp": 5e-6, "act1_force": 2.0}  # issue 8
+    noise = {"c1_disp": 5e-6, "c2_disp": 5e-6, "c3_disp": 5e-6, "act1_force": 2.0}  # record noise
     for k in sim:
         resid = np.sqrt(np.mean((d[k] - sim[k]) ** 2))
         assert resid < 1.5 * noise[k], (k, resid)

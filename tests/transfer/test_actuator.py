@@ -1,4 +1,4 @@
-"""Servo-hydraulic actuator physics, inner loop and interlocks (issue 4, sections 3.1 and 4.4)."""
+"""Servo-hydraulic actuator physics, inner loop and interlocks (sections 3.1 and 4.4)."""
 
 from __future__ import annotations
 

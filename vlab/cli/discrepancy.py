@@ -2,7 +2,7 @@
 
 ``vlab discrepancy --scenario SCENARIO --measured FILE.csv --out DIR [--max-effects N]``
 replays the measured actuator 1 displacement through the scenario's twin,
-localises the residual, adds the missing effects one at a time (issue 8,
+localises the residual, adds the missing effects one at a time (docs/discrepancy.md,
 :mod:`vlab.discrepancy`) and writes ``DIR/findings.json``,
 ``DIR/report.html`` and ``DIR/model.toml``.  Bad input exits 2 with one
 line naming the column or key; nothing is written.
@@ -19,7 +19,7 @@ __all__ = ["COMMAND", "HELP", "RIG_WORKFLOWS", "add_arguments", "handle",
            "settings_from_scenario", "twin_from_scenario"]
 
 COMMAND = "discrepancy"
-HELP = "find the effects missing from the twin, from a lab record (issue 8)"
+HELP = "find the effects missing from the twin, from a lab record (docs/discrepancy.md)"
 
 
 def add_arguments(parser) -> None:

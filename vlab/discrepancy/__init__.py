@@ -1,4 +1,4 @@
-"""The model-discrepancy workflow (issue 8; thesis sections 3.2.5 and 5.3.3).
+"""The model-discrepancy workflow (docs/discrepancy.md; thesis sections 3.2.5 and 5.3.3).
 
 Replay a lab record through the digital twin, localise the disagreement,
 name the missing effect, fit it, add it, and show the gap shrink.

@@ -1,4 +1,4 @@
-"""The discrepancy workflow on the actuator alone (issue 8, ``discrepancy.twin = "actuator"``).
+"""The discrepancy workflow on the actuator alone (``discrepancy.twin = "actuator"``).
 
 ``vlab discrepancy --scenario discrepancy-actuator --measured FILE.csv --out DIR``
 compares the logged command ``act1_com`` with the measured displacement

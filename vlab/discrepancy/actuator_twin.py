@@ -1,4 +1,4 @@
-"""The actuator twin of the discrepancy workflow (issue 8, ``discrepancy.twin = "actuator"``).
+"""The actuator twin of the discrepancy workflow (``discrepancy.twin = "actuator"``).
 
 The twin is the scenario's :class:`~vlab.transfer.servo.ServoHydraulicPlant`
 (servo-valve, oil column, seal friction, the 8800 PIDL loop and command
@@ -234,7 +234,7 @@ def actuator_command(t_s: np.ndarray, *, amplitude_m: float = 0.002, f_start_hz:
     return amplitude_m * env * np.sin(phase)
 
 
-#: Logging noise RMS of the synthetic records (issue 8: a few um, about 2 N).
+#: Logging noise RMS of the synthetic records (a few um, about 2 N; docs/discrepancy.md).
 NOISE = {"act1_disp": 3e-6, "act1_force": 2.0}
 
 

@@ -1,6 +1,6 @@
 """Candidate effects: their force patterns, screening and parameter fits.
 
-Each physical candidate (vocabulary of issue 8) is a pattern in the four
+Each physical candidate (the vocabulary of docs/discrepancy.md) is a pattern in the four
 missing-force signals of :func:`vlab.discrepancy.localise.missing_forces`
 (load cell, carriage 1..3), linear in one amplitude and, for the
 non-smooth effects, a nonlinear parameter scanned on a grid:

@@ -1,4 +1,4 @@
-"""The discrepancy workflow on the two-storey column rig (issue 8, chapter 7).
+"""The discrepancy workflow on the two-storey column rig (docs/discrepancy.md, chapter 7).
 
 ``vlab discrepancy --scenario discrepancy-column --measured FILE.csv --out DIR``
 with ``discrepancy.twin = "column"`` in the scenario lands in :func:`run_cli`.
@@ -115,7 +115,7 @@ class ColumnResult:
         return [r["chosen"] for r in self.rounds if r.get("chosen") is not None]
 
     def findings(self) -> dict:
-        """The ``findings.json`` content of issue 8."""
+        """The ``findings.json`` content (docs/discrepancy.md)."""
         out = []
         for r in self.rounds:
             if r.get("chosen") is None:

@@ -1,6 +1,6 @@
 """Measured lab data of the discrepancy workflow: CSV loading and validation.
 
-The lab log (issue 8) is a CSV file: comment lines start with ``#``, the
+The lab log (docs/discrepancy.md) is a CSV file: comment lines start with ``#``, the
 first other line is the header, then one row per sample in SI units (s, m,
 N, m/s^2).  Everything is checked before anything is computed or written:
 a missing column, a non-numeric or non-finite value, a time column that is
@@ -31,7 +31,7 @@ __all__ = [
 
 #: The replayed input: actuator 1 displacement (m).
 INPUT = "act1_disp"
-#: Compared channels of the discrepancy reference rig (issue 8) and their units.
+#: Compared channels of the discrepancy reference rig (docs/discrepancy.md) and their units.
 OUTPUTS: dict[str, str] = {
     "act1_force": "N", "c1_disp": "m", "c2_disp": "m", "c3_disp": "m",
     "c1_acc": "m/s^2", "c2_acc": "m/s^2", "c3_acc": "m/s^2",
@@ -100,7 +100,7 @@ def _read_table(path: Path) -> tuple[list[str], np.ndarray]:
 
 def load_measured(path: str | Path, *, outputs: dict[str, str] | None = None,
                   nominal_k0_N_m: float | None = None) -> Measured:
-    """Load and validate a lab CSV (issue 8 format).
+    """Load and validate a lab CSV (the format of docs/discrepancy.md).
 
     Parameters
     ----------

@@ -52,7 +52,7 @@ def scenario_toml(values: dict, scenario_values: dict, n_found: int, effects: li
             tables.setdefault(head, {})[tail] = v
         else:
             top[k] = v
-    lines = [f"# updated {kind} written by `vlab discrepancy` (issue 8)"]
+    lines = [f"# updated {kind} written by `vlab discrepancy` (docs/discrepancy.md)"]
     lines += [f"{k} = {_toml_value(v)}" for k, v in top.items()]
     for head in sorted(tables):
         lines.append(f"\n[{head}]")

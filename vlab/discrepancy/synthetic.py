@@ -1,8 +1,8 @@
-"""Synthetic lab records from the MuJoCo rig with hidden effects (issue 8 test data).
+"""Synthetic lab records from the MuJoCo rig with hidden effects (test data; docs/discrepancy.md).
 
 Actuator 1 (prescribed) drives :func:`vlab.rigs.configs.discrepancy_rig`
 with any hidden-effect keywords; the channels are logged at 1 kHz with
-white sensor noise of the issue's levels (a few um on displacements, 2 N,
+white sensor noise at lab-record levels (a few um on displacements, 2 N,
 0.05 m/s^2) and, optionally, hidden sensor effects (delay, gain, offset of
 a channel).  Two excitations: a linear sine sweep and band-limited random
 motion (broadband).  :data:`MATRIX` is the test matrix of
@@ -26,7 +26,7 @@ from vlab.rigs.configs import discrepancy_rig
 __all__ = ["MATRIX", "NOISE", "Case", "actuator_motion", "case_record", "synthetic_record",
            "write_csv"]
 
-#: Sensor-noise RMS per unit (issue 8).
+#: Sensor-noise RMS per unit (the lab-record noise levels of docs/discrepancy.md).
 NOISE = {"m": 5e-6, "N": 2.0, "m/s^2": 0.05}
 
 
@@ -178,7 +178,7 @@ def case_record(name: str, duration_s: float = 10.0) -> Measured:
 
 
 def write_csv(meas: Measured, path: str | Path) -> Path:
-    """Write a record in the issue 8 CSV format."""
+    """Write a record in the lab-record CSV format of docs/discrepancy.md."""
     path = Path(path)
     names = [INPUT, *OUTPUTS]
     data = np.column_stack([meas.t_s] + [meas.channels[c] for c in names])

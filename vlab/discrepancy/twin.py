@@ -1,7 +1,7 @@
 """The digital twin of the discrepancy workflow and the replay of a lab record.
 
 The twin is the nominal MuJoCo rig of the scenario
-(:func:`vlab.rigs.configs.discrepancy_rig`, issue 8) plus the effects the
+(:func:`vlab.rigs.configs.discrepancy_rig`, docs/discrepancy.md) plus the effects the
 workflow has added.  Physical effects become keywords of the rig
 configuration (bearing Coulomb friction as MuJoCo ``frictionloss`` -- the
 term section 3.2.5 found the bearings needed --, the gapped stop of
@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 CARRIAGES = ("carriage1", "carriage2", "carriage3")
-#: The issue's spring names, counted from actuator 1 (rig readouts spring1..spring4).
+#: The lab-record spring names, counted from actuator 1 (rig readouts spring1..spring4).
 SPRINGS = ("spring0", "spring1", "spring2", "spring3")
 SENSOR_EFFECTS = ("sensor_delay", "sensor_gain", "sensor_offset")
 #: CSV channel -> rig readout.

@@ -1,4 +1,4 @@
-"""The model-discrepancy workflow (issue 8): find, name, add, show the gap shrink.
+"""The model-discrepancy workflow (docs/discrepancy.md): find, name, add, show the gap shrink.
 
 One round (repeated greedily, at most ``max_effects`` times):
 
@@ -128,7 +128,7 @@ class Result:
     maps: dict = field(default_factory=dict)
 
     def findings(self) -> dict:
-        """The ``findings.json`` content of issue 8."""
+        """The ``findings.json`` content (docs/discrepancy.md)."""
         return {"gap_before": self.gap_before, "gap_after": self.gap_after,
                 "effects": [{**r.chosen.as_dict(), "gap_before": r.gap_before,
                              "gap_after": r.gap_after}

@@ -147,7 +147,7 @@ def bearing_test(carriage: CarriageSpec, timestep_s: float = 1e-4,
     return CarriageRigConfig((carriage,), (link, None), (_ACT, _FREE), timestep_s, "bearing_test")
 
 
-#: The discrepancy reference configuration (issue 8): moving masses kg, springs
+#: The discrepancy reference configuration (docs/discrepancy.md): moving masses kg, springs
 #: k0..k3 N/m from actuator 1, relative damping N.s/m per spring, absolute
 #: (bearing) viscous damping N.s/m per carriage, bearing Coulomb friction N.
 DISCREPANCY_RIG = {
@@ -195,7 +195,7 @@ def discrepancy_rig(timestep_s: float = 1e-4, *,
                     hardening_N_m3=0.0, backlash_m=0.0,
                     hysteresis_k_N_m=0.0, hysteresis_fy_N=0.0,
                     gap_m=None, gap_k_N_m=0.0, gap_side=1) -> CarriageRigConfig:
-    """The model-discrepancy reference rig (issue 8, scenario ``discrepancy-rig``).
+    """The model-discrepancy reference rig (docs/discrepancy.md, scenario ``discrepancy-rig``).
 
     Actuator 1 (with its 0.23 kg load cell, section 3.2.5) - k0 - carriage1 -
     k1 - carriage2 - k2 - carriage3 - k3 - ground (actuator 2 locked, a

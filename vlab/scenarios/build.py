@@ -427,7 +427,7 @@ def build_open_loop(sc: Scenario, clocks: Clocks, duration: float) -> Experiment
     )
 
 
-# ---- chapter 5 scenarios (issue 5): chain ends and per-support sweeps ----
+# ---- chapter 5 scenarios (sections 5.3.2-5.3.4): chain ends and per-support sweeps ----
 # Tests A/B/C and the section 3.3/4.2 tests excite the numerical substructure
 # through moving supports (Figures 3.10, 5.2, 5.5, 5.7).  Keys:
 #   numerical.left / numerical.right  chain end: free | fixed | moving (default:

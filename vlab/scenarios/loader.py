@@ -105,7 +105,7 @@ SCHEMA: dict[str, tuple[tuple[type, ...], str]] = {
     **MUJOCO_SCHEMA,
 }
 
-# ---- discrepancy workflow (issue 8, scenario discrepancy-rig; vlab/discrepancy) ----
+# ---- discrepancy workflow (docs/discrepancy.md, scenario discrepancy-rig; vlab/discrepancy) ----
 SCHEMA.update({
     **{f"rig.{key}": ((int, float, list), desc) for key, desc in (
         ("masses_kg", "carriage moving masses, kg (one or 3 numbers)"),
@@ -135,7 +135,7 @@ SCHEMA.update({
 # ---- end discrepancy block ----
 
 SCHEMA["discrepancy.twin"] = ((str,), "twin kind: carriages (default) | actuator | column")
-# ---- actuator discrepancy block (issue 8, discrepancy.twin = actuator; vlab/discrepancy) ----
+# ---- actuator discrepancy block (discrepancy.twin = actuator; docs/discrepancy.md) ----
 SCHEMA.update({
     **{f"discrepancy.sensor.act1_disp.{p}": (NUM, f"{p} of the act1_disp sensor ({unit})")
        for p, unit in (("delay_s", "s"), ("gain", "-"), ("offset", "m"))},
@@ -146,7 +146,7 @@ SCHEMA.update({
 })
 # ---- end actuator discrepancy block ----
 
-# ---- column discrepancy block (issue 8, discrepancy.twin = column; vlab/discrepancy) ----
+# ---- column discrepancy block (discrepancy.twin = column; docs/discrepancy.md) ----
 # ColumnRigConfig fields of the column twin (vlab.discrepancy.column_twin.RIG_KEYS)
 SCHEMA.update({
     "rig.storey_stiffness_N_m": (LIST, "column: linear storey stiffnesses, N/m "

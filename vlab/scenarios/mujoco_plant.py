@@ -165,7 +165,7 @@ def build_mujoco_plant(sc, sub_step_s: float, n_interface: int,
             raise ScenarioError(key, val, "must be > 0" if key == "rig.mass_kg" else "must be >= 0")
         kwarg, scale = reads[key]
         kw[kwarg] = float(val) * scale
-    # the discrepancy reference rig's own keys (issue 8): its keyword arguments
+    # the discrepancy reference rig's own keys (docs/discrepancy.md): its keyword arguments
     for name in _DISCREPANCY_KEYS:
         val = sc.get(f"rig.{name}")
         if val is None:

@@ -164,7 +164,7 @@ def linear_reference(record_scale: float = 0.4, tmd: bool = False,
     the column's linear 702 / 693 N/mm storeys times four, integrated
     exactly for piecewise-linear input (:func:`scipy.signal.lsim`).  This is
     the "linear analysis of its stated properties" against which the hybrid
-    roof peaks are compared (issue 6; the reference reports 180 mm at 40 %).
+    roof peaks are compared (docs/validation-column.md; the reference reports 180 mm at 40 %).
 
     Returns ``{"peak_mm": {...}, "cycles_above_100mm", "halfcycles_above_100mm"}``.
     """
