@@ -9,7 +9,11 @@ and recorded in ``summary.json`` by the executive.
 
 from __future__ import annotations
 
-__all__ = ["VlabError", "ScenarioError", "ModelError", "TestAborted"]
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+
+__all__ = ["ModelError", "ParameterError", "ScenarioError", "TestAborted", "VlabError",
+           "renamed"]
 
 
 class VlabError(Exception):
@@ -38,6 +42,54 @@ class ScenarioError(VlabError, ValueError):
         if len(text) > 80:  # keep both ends: a long path ends in the file's name
             text = text[:38] + "..." + text[-39:]
         super().__init__(f"{key} = {text}: {reason}")
+
+
+class ParameterError(ScenarioError):
+    """Bad input found by domain code, naming its *own* parameter (``main_step_s``).
+
+    Raised below the scenario layer, which knows the TOML key the parameter
+    came from and re-raises it under that key with :func:`renamed`.  Being a
+    :class:`ScenarioError`, it still reaches the CLI as exit code 2 when
+    domain code is called directly from Python.
+    """
+
+
+@contextmanager
+def renamed(keys: Mapping[str, str | tuple[str, float]] | None = None, *,
+            prefix: str = "") -> Iterator[None]:
+    """Re-raise a :class:`ParameterError` under the scenario key it came from.
+
+    Parameters
+    ----------
+    keys : mapping, optional
+        Parameter name -> scenario key, or -> ``(key, scale)`` when the key
+        has another unit (``{"main_step_s": ("main_step_ms", 1e3)}`` shows the
+        value in ms).
+    prefix : str
+        Prepended to a parameter not in ``keys`` (``"compensation."``).
+
+    Examples
+    --------
+    >>> with renamed({"main_step_s": ("main_step_ms", 1e3)}):
+    ...     raise ParameterError("main_step_s", 0.0, "must be > 0")
+    Traceback (most recent call last):
+    ...
+    vlab.core.errors.ScenarioError: main_step_ms = 0.0: must be > 0
+    """
+    try:
+        yield
+    except ParameterError as exc:
+        target = (keys or {}).get(exc.key)
+        if target is None and not prefix:
+            raise
+        if target is None:
+            key, scale = prefix + exc.key, None
+        else:
+            key, scale = (target, None) if isinstance(target, str) else target
+        value = exc.value
+        if scale is not None and isinstance(value, (int, float)) and not isinstance(value, bool):
+            value = value * scale
+        raise ScenarioError(key, value, exc.reason) from None
 
 
 class ModelError(ScenarioError):
