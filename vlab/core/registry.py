@@ -74,15 +74,20 @@ class Registry(Mapping[str, Entry]):
         What the entries are, singular (``"integrator"``): used in messages.
     key : str, optional
         Scenario key that selects an entry (``"compensation.predictor"``).
+    prefix : str
+        Scenario-key prefix of the entries' parameters: the field ``lsq_order``
+        of a predictor is the key ``compensation.lsq_order`` with prefix
+        ``"compensation."``; ``""`` for top-level keys (``alpha``).
     protocol : type, optional
         The :mod:`vlab.core.protocols` protocol the built components satisfy
         (checked by :mod:`vlab.contracts`).
     """
 
-    def __init__(self, role: str, *, key: str | None = None, protocol: type | None = None
-                 ) -> None:
+    def __init__(self, role: str, *, key: str | None = None, prefix: str = "",
+                 protocol: type | None = None) -> None:
         self.role = role
         self.key = key or role
+        self.prefix = prefix
         self.protocol = protocol
         self._entries: dict[str, Entry] = {}
         self._aliases: dict[str, str] = {}

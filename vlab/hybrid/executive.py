@@ -505,9 +505,6 @@ class HybridExecutive:
         out = {}
         if gain_kr is not None:
             out["mcsmd_KR"] = gain_kr[:n]
-        state = getattr(self.plant, "channel_state", None)
-        names = getattr(self.plant, "interface", None)
-        if state is not None and names is not None:
-            p_gain = np.array([state(a)["p_gain"] for a in names], float)
-            out["inner_p"] = np.broadcast_to(p_gain, (n, n_if)).copy()
+        for name, per_actuator in self.plant.controller_gains().items():
+            out[name] = np.broadcast_to(per_actuator, (n, n_if)).copy()
         return out

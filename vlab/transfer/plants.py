@@ -174,6 +174,14 @@ class NoPlant:
         """Actual output equals the command; force zero."""
         return InterfaceState(self.time_s, self._c, (self._c - self._prev) / self.t)
 
+    def controller_gains(self) -> dict[str, np.ndarray]:
+        """No inner loop: nothing to record."""
+        return {}
+
+    def linear_model(self):
+        """Not yet: the stability-margin analysis supplies the linear plant models."""
+        raise NotImplementedError("no linear model of the none plant yet")
+
 
 class IdealPlant:
     """``plant = "ideal"``: perfect actuators on a numerical physical substructure.
@@ -311,3 +319,11 @@ class IdealPlant:
         f = -(self._Bf @ self._w_now + (self._Ff @ self._z if self._nx else 0.0))
         return InterfaceState.trusted(self.time_s, self._u.copy(), self._ud.copy(),
                                       np.array(self._acc, float), self.phys.force_scale * f)
+
+    def controller_gains(self) -> dict[str, np.ndarray]:
+        """Perfect actuators, no inner loop: nothing to record."""
+        return {}
+
+    def linear_model(self):
+        """Not yet: the stability-margin analysis supplies the linear plant models."""
+        raise NotImplementedError("no linear model of the ideal plant yet")

@@ -333,6 +333,15 @@ class ServoHydraulicPlant:
         )
 
     # ------------------------------------------------------------- readouts
+    def controller_gains(self) -> dict[str, np.ndarray]:
+        """``{"inner_p": P per interface actuator}``: the 8800 proportional gains now."""
+        gains = {ch.name: ch.ctrl.P for ch in self.channels}
+        return {"inner_p": np.array([gains[a] for a in self.interface], float)}
+
+    def linear_model(self):
+        """Not yet: identified from a frequency sweep by the stability-margin analysis."""
+        raise NotImplementedError("no linear model of the servo-hydraulic plant yet")
+
     def channel_state(self, name: str) -> dict[str, float]:
         """Internals of one actuator: valve drive, spool, pressures (Pa), hydraulic force (N)."""
         for ch in self.channels:
