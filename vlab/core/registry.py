@@ -91,7 +91,9 @@ class Registry(Mapping[str, Entry]):
         self.protocol = protocol
         self._entries: dict[str, Entry] = {}
         self._aliases: dict[str, str] = {}
-        REGISTRIES[self.key] = self
+        if role in REGISTRIES:
+            raise ValueError(f"a registry of {role!r} exists already")
+        REGISTRIES[role] = self
 
     # ------------------------------------------------------------------ Mapping
     def __getitem__(self, name: str) -> Entry:
@@ -153,7 +155,28 @@ class Registry(Mapping[str, Entry]):
         """Build the component ``name`` with its factory's arguments."""
         return self.entry(name).factory(*args, **kwargs)
 
+    def parameter_keys(self) -> dict[str, ParamInfo]:
+        """Scenario key (``prefix + field``) -> declared parameter, over every entry.
 
-#: every registry, by scenario key (filled as the component modules are imported;
-#: :func:`vlab.contracts.load_registries` imports them all)
+        Entries may share a parameter (the Darby schemes' ``amplitude_gain``);
+        a shared name must be declared with the same types.
+
+        Raises
+        ------
+        ValueError
+            Two entries declare one key with different types (a programming error).
+        """
+        out: dict[str, ParamInfo] = {}
+        for entry in self._entries.values():
+            for info in entry.parameters():
+                key = self.prefix + info.name
+                if key in out and out[key].types != info.types:
+                    raise ValueError(f"{self.role} parameter {key} declared with two types")
+                out.setdefault(key, info)
+        return out
+
+
+#: every registry, by role (filled as the component modules are imported; two
+#: registries may share a scenario key: estimators and outer loops are both chosen by
+#: ``compensation.estimator``)
 REGISTRIES: dict[str, Registry] = {}
