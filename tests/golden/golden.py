@@ -70,7 +70,7 @@ def _arrays(path: Path) -> dict[str, list]:
 
 def run_case(name: str, out: Path) -> dict:
     """The golden record of one standard scenario run (recording off)."""
-    from vlab.cli.run import run_scenario
+    from vlab.runs import run_scenario
 
     folder, _ = run_scenario(name, RUNS[name], out, record=False)
     summary = json.loads((folder / "summary.json").read_text())

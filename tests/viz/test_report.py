@@ -10,8 +10,9 @@ import pytest
 
 from vlab.cli import main
 from vlab.cli.run import run_scenario
+from vlab.runs import load_run
 from vlab.viz.figures import amplitude_spectrum, sync_figures
-from vlab.viz.report import load_run, write_report
+from vlab.viz.report import write_report
 
 _SRC = re.compile(r"""(?:src|href)\s*=\s*["']([^"']*)["']""", re.I)
 

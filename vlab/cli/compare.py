@@ -1,10 +1,10 @@
 """``vlab compare``: overlay run folders, or run a comparison set of a scenario.
 
 ``vlab compare DIR1 DIR2 ... --out FILE`` overlays existing runs in one HTML
-report.  ``vlab compare SCENARIO --over KEY=V1,V2,... [--over ...]`` runs
-every combination on Dask and writes the table of the reference's Tables
-5.1-5.10 (``table.md``, ``table.csv``) and the overlay report
-(:mod:`vlab.studies.compare`).
+report (:func:`vlab.runs.write_compare`).  ``vlab compare SCENARIO --over
+KEY=V1,V2,... [--over ...]`` runs every combination on Dask and writes the
+table of the reference's Tables 5.1-5.10 (``table.md``, ``table.csv``) and
+the overlay report (:func:`vlab.studies.compare.run_set`).
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ def handle(args) -> int:
     if args.over or args.overrides or args.reference:
         raise ScenarioError("--over", args.over or args.overrides or args.reference,
                             "only with a scenario name, not with run folders")
-    from vlab.viz.report import write_compare
+    from vlab.runs import write_compare
 
     print(write_compare(args.out or "compare.html", args.run_dirs))
     return 0

@@ -15,8 +15,8 @@ def add_arguments(p) -> None:
 
 
 def handle(args) -> int:
-    """CLI handler of ``vlab report``."""
-    from vlab.viz.report import report_run_dir
+    """CLI handler of ``vlab report`` (:func:`vlab.runs.report_run_dir`)."""
+    from vlab.runs import report_run_dir
 
     print(report_run_dir(args.run_dir, args.out))
     return 0

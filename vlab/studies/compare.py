@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import csv
 import itertools
-import json
 import re
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -31,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from vlab.core.errors import ScenarioError
+from vlab.runs.folder import read_run
 
 __all__ = [
     "REFERENCE_SCHEME",
@@ -129,7 +129,7 @@ def validate_set(scenario: str, runs: list[SetRun]) -> None:
 
 
 def _run_one(scenario: str, overrides: tuple[str, ...], out_dir: str, record: bool) -> str:
-    from vlab.cli.run import run_scenario
+    from vlab.runs import run_scenario
 
     out, _ = run_scenario(scenario, list(overrides), out_dir, record=record, quiet=True)
     return str(out)
@@ -191,17 +191,15 @@ def run_set(scenario: str, over: list[str], *, common: list[str] | None = None,
     dask.compute(*tasks, scheduler=scheduler, **kw)
     write_tables(base, runs, scenario=scenario, over=over, common=common, reference=reference,
                  code=code)
-    from vlab.viz.report import write_compare
+    from vlab.runs import write_compare
 
     write_compare(base / "compare.html", [base / r.folder for r in runs])
     return base
 
 
 def _load(folder: Path) -> tuple[dict, dict]:
-    summary = json.loads((folder / "summary.json").read_text())
-    with np.load(folder / "timeseries.npz") as z:
-        data = {k: z[k] for k in ("d_des", "d_act")}
-    return summary, data
+    rec = read_run(folder, arrays=("d_des", "d_act"))
+    return rec.summary, rec.data
 
 
 def table_rows(base: str | Path, runs: list[SetRun], reference: str | Path | None = None
@@ -372,20 +370,19 @@ def prerecord_from_run(run_dir: str | Path, out: str | Path, *, grid_hz: float =
     ScenarioError
         If the run did not complete or cannot be characterised.
     """
-    import tomllib
-
     from scipy.ndimage import median_filter
 
     from vlab.analysis.characterise import characterise
 
     run_dir = Path(run_dir)
-    summary = json.loads((run_dir / "summary.json").read_text())
-    if summary["status"] != "completed":
+    rec = read_run(run_dir, arrays=("time_s", "d_com", "d_act"))
+    if rec.status != "completed":
         raise ScenarioError("record", str(run_dir),
-                            f"run {summary['status']}, need a completed run")
-    comp = tomllib.loads((run_dir / "scenario.toml").read_text()).get("compensation", {})
-    with np.load(run_dir / "timeseries.npz") as z:
-        t, com, act = z["time_s"], z["d_com"], z["d_act"]
+                            f"run {rec.status}, need a completed run")
+    if not (run_dir / "scenario.toml").is_file():
+        raise ScenarioError("record", str(run_dir), "no scenario.toml in the run folder")
+    comp = rec.scenario.get("compensation", {})
+    t, com, act = rec.data["time_s"], rec.data["d_com"], rec.data["d_act"]
     grid = np.arange(t[0], t[-1], 1.0 / grid_hz)
     size = max(1, int(round(median_s * grid_hz)) | 1)
     n = com.shape[1]

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vlab.compensation.predictors import make_predictor
+from vlab.core.clocks import steps_per_period
 from vlab.core.errors import ScenarioError
 from vlab.hybrid.generator import make_generator
 
@@ -146,10 +147,8 @@ def command_errors(
         raise ScenarioError("freq_hz", freq_hz, "must be > 0 Hz")
     if not (main_step_s > 0 and sub_step_s > 0):
         raise ScenarioError("main_step_s", main_step_s, "steps must be > 0 s")
-    p = int(round(main_step_s / sub_step_s))
-    if p < 1 or abs(p * sub_step_s - main_step_s) > 1e-9 * main_step_s:
-        raise ScenarioError("main_step_s", main_step_s,
-                            f"not a whole multiple of the sub-step {sub_step_s:g} s")
+    p = steps_per_period(main_step_s, sub_step_s, key="main_step_s", value=main_step_s,
+                         reason=f"not a whole multiple of the sub-step {sub_step_s:g} s")
     if not 0 <= latency_substeps < p:
         raise ScenarioError("latency_substeps", latency_substeps, f"must be in [0, {p - 1}]")
     if not delay_s >= 0:

@@ -13,7 +13,7 @@ carried out to ensure valid records are used in subsequent tests."
 
 :func:`iterate_prerecorded` carries this out with vlab's own pieces, by API:
 
-1. stage 0 runs the scenario (:func:`vlab.cli.run.run_scenario`) at the
+1. stage 0 runs the scenario (:func:`vlab.runs.run_scenario`) at the
    first amplitude fraction with its constant ``compensation.delay_ms`` /
    ``amplitude_factor``;
 2. every completed stage is turned into a record by
@@ -36,12 +36,12 @@ record from a lower amplitude plays back at the same sweep frequencies.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from vlab.core.errors import ScenarioError
+from vlab.runs import read_run, run_scenario
 
 __all__ = ["Stage", "amplitude_overrides", "iterate_prerecorded", "stage_table"]
 
@@ -114,18 +114,14 @@ def amplitude_overrides(scenario: str, scale: float, overrides: Sequence[str] = 
 
 
 def _stage(index, scale, estimator, run_dir, record_in, record_out) -> Stage:
-    import numpy as np
-
-    summary = json.loads((Path(run_dir) / "summary.json").read_text())
+    rec = read_run(run_dir)
+    summary = rec.summary
     acts = summary.get("actuators", {})
     delay_ms = {}
-    try:
-        with np.load(Path(run_dir) / "timeseries.npz") as z:
-            d = z["delay_estimate_s"] * 1e3
+    if "delay_estimate_s" in rec.data:
+        d = rec.data["delay_estimate_s"] * 1e3
         for j, name in enumerate(acts):
             delay_ms[name] = (float(d[:, j].min()), float(d[:, j].max()))
-    except (OSError, KeyError):
-        pass
     return Stage(
         index=index, scale=float(scale), estimator=estimator, run_dir=Path(run_dir),
         record_in=record_in, record_out=record_out, status=summary["status"],
@@ -179,7 +175,6 @@ def iterate_prerecorded(
         For bad input (before anything runs) or a run that cannot be
         characterised into a record.
     """
-    from vlab.cli.run import run_scenario
     from vlab.studies.compare import prerecord_from_run
 
     scales = [float(s) for s in scales]

@@ -7,9 +7,10 @@ copied or mailed as it is.
 * :func:`write_report` -- one run: summary table, the synchronisation plots
   of Figure 5.4, time histories, spectra, estimate histories, loops and,
   for an aborted run, the last seconds before the abort with its reason.
-* :func:`report_run_dir` -- regenerate ``report.html`` from a run folder
-  (``summary.json`` + ``timeseries.npz``), as ``vlab report DIR`` does.
-* :func:`write_compare` -- several runs overlaid, metric table side by side.
+* :func:`write_overlay` -- several runs overlaid, metric table side by side.
+
+Both take run data in memory; reading run folders is the run-folder
+layer's (:func:`vlab.runs.report_run_dir`, :func:`vlab.runs.write_compare`).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from vlab.viz import figures as fg
 
 plt = fg.plt
 
-__all__ = ["write_report", "report_run_dir", "load_run", "write_compare", "flatten"]
+__all__ = ["write_report", "write_overlay", "flatten"]
 
 _STYLE = """body{font-family:sans-serif;max-width:1100px;margin:auto;padding:0 1em}
 table{border-collapse:collapse}td,th{padding:2px 8px;border-bottom:1px solid #ddd;
@@ -121,35 +122,6 @@ def write_report(
     return path
 
 
-def load_run(run_dir: str | Path) -> tuple[dict, dict[str, np.ndarray], list[str]]:
-    """``(summary, data, actuator_names)`` of a run folder.
-
-    Raises
-    ------
-    ScenarioError
-        When the folder has no ``summary.json`` or ``timeseries.npz``.
-    """
-    run_dir = Path(run_dir)
-    for name in ("summary.json", "timeseries.npz"):
-        if not (run_dir / name).is_file():
-            raise ScenarioError("run_dir", str(run_dir), f"not a run folder (no {name})")
-    summary = json.loads((run_dir / "summary.json").read_text())
-    with np.load(run_dir / "timeseries.npz") as z:
-        data = {k: z[k] for k in z.files}
-    if "actuator_names" in data:
-        names = [str(n) for n in np.atleast_1d(data["actuator_names"])]
-    else:
-        names = list(summary.get("actuators", {}))
-    return summary, data, names
-
-
-def report_run_dir(run_dir: str | Path, out: str | Path | None = None) -> Path:
-    """Regenerate a run folder's report (default ``run_dir/report.html``)."""
-    summary, data, names = load_run(run_dir)
-    return write_report(Path(out) if out else Path(run_dir) / "report.html", summary, data,
-                        names)
-
-
 def _overlay(runs, title: str, ylabel: str, series) -> tuple[str, Any] | None:
     """One axis per shared actuator; ``series(data, j) -> (x, y)`` per run."""
     shared = [n for n in runs[0][2] if all(n in r[2] for r in runs)]
@@ -167,22 +139,20 @@ def _overlay(runs, title: str, ylabel: str, series) -> tuple[str, Any] | None:
     return title, fig
 
 
-def write_compare(out: str | Path, run_dirs: list[str | Path]) -> Path:
+def write_overlay(out: str | Path, runs: list[tuple[str, dict, list[str], dict]]) -> Path:
     """One report overlaying several runs, with their metrics side by side.
 
     Parameters
     ----------
     out : path
         Output HTML file.
-    run_dirs : list of path
-        Run folders (at least one); labels are the folder names.
+    runs : list of (label, summary, actuator_names, data)
+        At least one run: its label, ``summary.json``, interface actuators
+        and ``timeseries.npz`` content (read from run folders by
+        :func:`vlab.runs.write_compare`).
     """
-    if not run_dirs:
-        raise ScenarioError("runs", run_dirs, "give at least one run folder")
-    runs = []
-    for d in run_dirs:
-        summary, data, names = load_run(d)
-        runs.append((Path(d).name, summary, names, data))
+    if not runs:
+        raise ScenarioError("runs", runs, "give at least one run folder")
     flat = [flatten(r[1]) for r in runs]
     keys = list(dict.fromkeys(k for f in flat for k in f))
     head = "".join(f"<th>{html.escape(r[0])}</th>" for r in runs)
