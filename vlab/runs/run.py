@@ -1,0 +1,132 @@
+"""Run a scenario and write its run folder (what ``vlab run`` does, by API)."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+
+from vlab.analysis.summary import build_summary
+from vlab.core.errors import ScenarioError
+from vlab.runs.folder import write_run
+from vlab.scenarios.build import build_experiment
+from vlab.scenarios.loader import load_scenario
+
+__all__ = ["default_folder", "run_data", "run_scenario"]
+
+
+def default_folder(name: str, kind: str = "") -> Path:
+    """``runs/<kind><name>-<UTC timestamp>``, the default output folder."""
+    return Path("runs") / f"{kind}{name}-{datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')}"
+
+
+def run_data(result, actuator_names: list[str], dof_names: list[str]) -> dict[str, np.ndarray]:
+    """The ``timeseries.npz`` arrays of an executive result.
+
+    The per-main-step task times (section 6.2), the per-sub-step delay and
+    amplitude estimates (section 5.2.3) and the controller gains are
+    included when the run produced them.
+    """
+    data = {
+        "time_s": result.time_s,
+        "d_des": result.d_des,
+        "d_com": result.d_com,
+        "d_act": result.d_act,
+        "force_N": result.force_N,
+        "main_time_s": result.main_time_s,
+        "main_disp_m": result.main_disp_m,
+        "actuator_names": np.array(actuator_names),
+        "dof_names": np.array(dof_names),
+    }
+    if getattr(result, "turnaround_us", np.zeros(0)).size:  # one value per main step (6.2)
+        data["extrapolated"] = result.extrapolated_per_main
+        data["turnaround_us"] = result.turnaround_us
+        data["main_cpu_us"] = result.main_cpu_us
+    if getattr(result, "delay_estimate_s", np.zeros(0)).size:  # per sub-step (section 5.2.3)
+        data["delay_estimate_s"] = result.delay_estimate_s
+        data["amplitude_estimate"] = result.amplitude_estimate
+    for name, arr in getattr(result, "gains", {}).items():  # per sub-step controller gains
+        data[f"gain_{name}"] = arr
+    return data
+
+
+def _summary(scenario, exp, result) -> dict:
+    return build_summary(
+        scenario.name,
+        result,
+        integrator=exp.integrator_name,
+        plant=exp.plant_name,
+        predictor=exp.compensation.predictor,
+        estimator=exp.compensation.estimator,
+        delay_s=exp.compensation.delay_s,
+        amplitude_factor=exp.compensation.amplitude_factor,
+        main_step_s=exp.clocks.main_step_s,
+        sub_step_s=exp.clocks.sub_step_s,
+        actuator_names=exp.actuator_names,
+        extra=exp.summary_extra(result),
+    )
+
+
+def run_scenario(
+    scenario_name: str,
+    overrides: list[str] | None = None,
+    out_dir: str | Path | None = None,
+    *,
+    record: bool = True,
+    record_rate_hz: float | None = None,
+    quiet: bool = True,
+    live: Callable[[float, dict], None] | None = None,
+    label: str | None = None,
+) -> tuple[Path, dict]:
+    """Run a scenario and write its run folder; returns ``(folder, summary)``.
+
+    Parameters
+    ----------
+    scenario_name : str
+        Scenario name (``scenarios/<name>.toml``) or TOML path.
+    overrides : list of str, optional
+        ``KEY=VALUE`` overrides (``--set``).
+    out_dir : str or Path, optional
+        Run folder (default ``runs/<scenario>-<UTC timestamp>``); written as
+        :func:`vlab.runs.folder.write_run` describes (never half-written).
+    record : bool
+        Write ``recording.rrd``.
+    record_rate_hz : float, optional
+        Decimate the recording (Hz, > 0).
+    quiet : bool
+        No progress bar (:class:`vlab.viz.progress.Progress`) when true.
+    live : callable, optional
+        ``live(t_s, window)``, called about every simulated second during the
+        run with the rows since the previous call (``time_s``, ``d_des``,
+        ``d_com``, ``d_act``, ``force_N``, ``main_time_s``, ``main_disp_m``,
+        ``actuator_names``, ``dof_names``), and once more at the end; e.g.
+        :class:`vlab.viz.live.LiveSink`.
+    label : str, optional
+        Name shown by the progress bar (default the scenario name).
+
+    Raises
+    ------
+    ScenarioError
+        For bad input, before anything is written.
+    """
+    scenario = load_scenario(scenario_name, overrides)
+    exp = build_experiment(scenario)
+    if record_rate_hz is not None and not record_rate_hz > 0:
+        raise ScenarioError("--record-rate", record_rate_hz, "must be > 0 Hz")
+    out = Path(out_dir) if out_dir else default_folder(scenario.name)
+    from vlab.viz.progress import Progress, run_observer
+
+    bar = None if quiet else Progress(label or scenario.name, exp.duration_s, stream=sys.stderr)
+    observe = run_observer(exp, bar, live)
+    result = exp.executive.run(exp.duration_s, progress=observe)
+    if observe is not None:
+        observe.finish(result)
+    summary = _summary(scenario, exp, result)
+    data = run_data(result, exp.actuator_names, exp.dof_names)
+    write_run(out, summary, data, scenario.nested(), actuator_names=exp.actuator_names,
+              dof_names=exp.dof_names, record=record, record_rate_hz=record_rate_hz,
+              rig=getattr(exp.executive, "plant", None))
+    return out, summary
