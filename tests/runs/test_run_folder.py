@@ -162,3 +162,28 @@ def test_bad_scenario_copy_is_refused_before_anything_is_written(tmp_path):
         write_run(out, summary, data, {"a b": 1}, actuator_names=["act1"], dof_names=["m1"],
                   record=False)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_symlinked_or_working_folder_is_written_in_place(tmp_path, monkeypatch):
+    target = tmp_path / "target"
+    target.mkdir()
+    link = tmp_path / "link"
+    link.symlink_to(target, target_is_directory=True)
+    _write(link)
+    assert link.is_symlink() and {p.name for p in target.iterdir()} == NO_RRD
+    here = tmp_path / "here"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    _write(".")
+    assert {p.name for p in here.iterdir()} == NO_RRD and _partials(tmp_path) == []
+
+
+def test_out_that_is_a_file_exits_2_before_the_run(tmp_path, capsys):
+    from vlab.cli import main
+
+    out = tmp_path / "file"
+    out.write_text("x")
+    assert main(["run", "mdof10", "--out", str(out), "--no-record", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "--out" in err and str(out) in err
+    assert out.read_text() == "x"

@@ -21,7 +21,8 @@ A run folder holds
 Writing never leaves a half-written folder (:func:`write_run`): a folder that
 does not exist yet, or exists and is empty, is written as a hidden temporary
 sibling on the same filesystem and moved into place in one ``os.replace``.
-An existing non-empty folder is written into, as before, but its old
+An existing non-empty folder (or a symbolic link to a folder, or the working
+directory) is written into, as before, but its old
 ``summary.json`` is removed first, and each file goes to a temporary name in
 the folder and is moved over the old one with ``os.replace``,
 ``summary.json`` last; other files in it are left alone.  So in either case
@@ -167,6 +168,20 @@ def _write_files(folder: Path, summary: dict, data: dict, scenario_text: str,
     _put(folder, "summary.json", lambda p: p.write_text(json.dumps(summary, indent=2) + "\n"))
 
 
+def _movable(folder: Path) -> bool:
+    """Whether ``folder`` can be written whole and moved into place.
+
+    True when it does not exist, or is an empty real folder other than the
+    working directory (replacing a symbolic link or the working directory
+    would not write where the caller looks).
+    """
+    if not folder.exists() and not folder.is_symlink():
+        return True
+    if folder.is_symlink() or not folder.is_dir() or any(folder.iterdir()):
+        return False
+    return folder.resolve() != Path.cwd().resolve()
+
+
 def write_run(
     folder: str | Path,
     summary: dict,
@@ -221,7 +236,7 @@ def write_run(
         write_report(path, summary, data, actuator_names)
 
     files = (summary, data, scenario_text, recording if record else None, report)
-    if folder.is_dir() and any(folder.iterdir()):
+    if not _movable(folder):
         (folder / "summary.json").unlink(missing_ok=True)  # incomplete until written again
         _write_files(folder, *files)
         return folder

@@ -117,6 +117,8 @@ def run_scenario(
     if record_rate_hz is not None and not record_rate_hz > 0:
         raise ScenarioError("--record-rate", record_rate_hz, "must be > 0 Hz")
     out = Path(out_dir) if out_dir else default_folder(scenario.name)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError("--out", str(out), "is a file, not a folder")
     from vlab.viz.progress import Progress, run_observer
 
     bar = None if quiet else Progress(label or scenario.name, exp.duration_s, stream=sys.stderr)
