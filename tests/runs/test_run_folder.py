@@ -12,6 +12,7 @@ import pytest
 import vlab.runs.folder as folder_mod
 from vlab.core.errors import ScenarioError
 from vlab.runs import RUN_FILES, read_run, run_scenario, toml_dump, write_run
+from vlab.scenarios.loader import load_scenario
 
 #: The files of a run without a recording.
 NO_RRD = set(RUN_FILES) - {"recording.rrd"}
@@ -62,6 +63,7 @@ def test_read_run_gives_back_what_was_written(mdof_run):
             np.testing.assert_array_equal(rec.data[k], z[k])
     assert rec.scenario == tomllib.loads((folder / "scenario.toml").read_text())
     assert rec.scenario["name"] == "mdof10" and rec.scenario["duration_s"] == 0.2
+    assert rec.scenario_values == dict(load_scenario("mdof10", ["duration_s=0.2"]).values)
     assert rec.actuator_names == list(summary["actuators"])
     part = read_run(folder, arrays=("d_des", "d_act"))
     assert sorted(part.data) == ["d_act", "d_des"]
@@ -85,7 +87,11 @@ def test_absent_or_empty_folder_ends_up_complete(tmp_path, exists):
     summary, data, scenario = _small()
     assert (out / "summary.json").read_text() == json.dumps(summary, indent=2) + "\n"
     assert (out / "scenario.toml").read_text() == toml_dump(scenario)
-    np.testing.assert_array_equal(read_run(out).data["main_disp_m"], data["main_disp_m"])
+    rec = read_run(out)
+    np.testing.assert_array_equal(rec.data["main_disp_m"], data["main_disp_m"])
+    assert rec.scenario == scenario
+    assert rec.scenario_values == {"name": "tiny", "duration_s": 0.1,
+                                   "compensation.delay_ms": 4.7}
 
 
 def test_files_have_the_permissions_of_a_plain_write(tmp_path):

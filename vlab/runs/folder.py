@@ -96,6 +96,21 @@ class RunRecord:
         return list(self.summary.get("actuators", {}))
 
     @property
+    def scenario_values(self) -> dict:
+        """``scenario`` flattened to the dotted ``--set`` keys (``compensation.delay_ms``)."""
+        out: dict = {}
+
+        def walk(d: dict, prefix: str) -> None:
+            for k, v in d.items():
+                if isinstance(v, dict):
+                    walk(v, f"{prefix}{k}.")
+                else:
+                    out[f"{prefix}{k}"] = v
+
+        walk(self.scenario, "")
+        return out
+
+    @property
     def status(self) -> str:
         """``completed`` or ``aborted``."""
         return self.summary["status"]
