@@ -11,12 +11,25 @@ import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
 from vlab.core.errors import ScenarioError
+from vlab.core.params import param
+from vlab.core.registry import Registry
 
-__all__ = ["GroundMotion", "SineSweep", "TriangleWave", "load_ground_motion"]
+__all__ = [
+    "EXCITATIONS",
+    "GroundMotion",
+    "GroundMotionParams",
+    "NoExcitationParams",
+    "SineSweep",
+    "SineSweepParams",
+    "TriangleParams",
+    "TriangleWave",
+    "load_ground_motion",
+]
 
 
 @dataclass(frozen=True)
@@ -172,3 +185,92 @@ def load_ground_motion(record: str, scale: float = 1.0) -> GroundMotion:
     if np.any(np.diff(data[:, 0]) <= 0):
         raise ScenarioError("excitation.record", record, "time_s is not increasing")
     return GroundMotion(data[:, 0], data[:, 1] * float(scale), name=Path(record).stem)
+
+
+# ------------------------------------------------------ registry of excitations
+#: excitations a scenario selects by ``excitation.kind``; each factory takes its
+#: parameters (``excitation.<field>``) and the waveform length (s) and returns the
+#: waveform.  The parameters class says how it drives the test: ``applies`` is
+#: ``"support"`` (a displacement ``t -> (d, v)`` of a support or actuator),
+#: ``"ground"`` (a ground acceleration ``t -> a``) or ``"none"``; ``hybrid`` /
+#: ``open_loop`` say which experiments take it.
+EXCITATIONS = Registry("excitation", key="excitation.kind", prefix="excitation.")
+
+
+@dataclass(frozen=True)
+class NoExcitationParams:
+    """``kind = "none"``: free response from rest."""
+
+    applies: ClassVar[str] = "none"
+    hybrid: ClassVar[bool] = True
+    open_loop: ClassVar[bool] = False
+
+
+@dataclass(frozen=True)
+class SineSweepParams:
+    """Linear sine sweep over the run (section 6.6; chapter 4 characterisation).
+
+    ``applied_to``: the physical side (the rig's excitation actuator) or the
+    numerical model's moving supports (chapter 5), each with its own end
+    frequency when ``support_f_end_hz`` is given.
+    """
+
+    applies: ClassVar[str] = "support"
+    hybrid: ClassVar[bool] = True
+    open_loop: ClassVar[bool] = True
+
+    amplitude_mm: float = param(unit="mm", lo=0.0, doc="displacement amplitude")
+    f_end_hz: float = param(unit="Hz", lo=0.0, doc="sine-sweep end frequency")
+    f_start_hz: float = param(0.0, unit="Hz", lo=0.0, doc="sine-sweep start frequency")
+    applied_to: str = param("physical", choices=("physical", "numerical"),
+                            doc="support actuator of the physical side, or numerical supports")
+    support_f_end_hz: list[float] | None = param(
+        None, unit="Hz", doc="sweep end frequency per moving support (applied_to = numerical)")
+
+
+@EXCITATIONS.register("none", params=NoExcitationParams, doc="no excitation")
+def _no_excitation(p: NoExcitationParams, length_s: float) -> None:
+    return None
+
+
+@EXCITATIONS.register("sine-sweep", params=SineSweepParams, doc="linear sine sweep")
+def _sine_sweep(p: SineSweepParams, length_s: float) -> SineSweep:
+    return SineSweep(float(p.amplitude_mm) * 1e-3, float(p.f_start_hz), float(p.f_end_hz),
+                     length_s)
+
+
+@dataclass(frozen=True)
+class GroundMotionParams:
+    """A ground-acceleration record (chapter 7: El Centro 1940 N-S)."""
+
+    applies: ClassVar[str] = "ground"
+    hybrid: ClassVar[bool] = True
+    open_loop: ClassVar[bool] = False
+
+    record: str = param("elcentro_1940_ns_peer",
+                        doc="ground-motion record name (elcentro_1940_ns_peer, "
+                            "elcentro_1940_ns) or CSV path")
+    scale: float = param(1.0, lo=0.0, doc="ground-motion amplitude scale")
+
+
+@EXCITATIONS.register("ground-motion", params=GroundMotionParams,
+                      doc="ground acceleration record")
+def _ground_motion(p: GroundMotionParams, length_s: float) -> GroundMotion:
+    return load_ground_motion(p.record, float(p.scale))
+
+
+@dataclass(frozen=True)
+class TriangleParams:
+    """Triangle wave, open loop only (the opposition test of section 4.4.9)."""
+
+    applies: ClassVar[str] = "support"
+    hybrid: ClassVar[bool] = False
+    open_loop: ClassVar[bool] = True
+
+    amplitude_mm: float = param(unit="mm", lo=0.0, doc="displacement amplitude")
+    frequency_hz: float = param(unit="Hz", lo=0.0, lo_open=True, doc="triangle-wave frequency")
+
+
+@EXCITATIONS.register("triangle", params=TriangleParams, doc="triangle wave (open loop)")
+def _triangle(p: TriangleParams, length_s: float) -> TriangleWave:
+    return TriangleWave(float(p.amplitude_mm) * 1e-3, float(p.frequency_hz), length_s)

@@ -20,15 +20,22 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from vlab.core.errors import ModelError
+from vlab.core.errors import ModelError, ParameterError, ScenarioError
+from vlab.core.params import param
+from vlab.core.registry import Registry
 from vlab.numerical.elements import BilinearHysteretic, TensionOnlyBrace, _param
 from vlab.numerical.model import ElementSet, MovingSupport, StructuralModel
 
 __all__ = [
+    "MODELS",
+    "ChainParams",
     "EmulatedMDOF",
+    "EmulatedMdofParams",
+    "MatricesParams",
     "PhysicalChain",
     "chain",
     "emulated_mdof",
@@ -485,3 +492,114 @@ def shear_building(
         model = StructuralModel(m, C, K, elements=elements, interface_dofs=interface_dofs,
                                 dof_names=model.dof_names, name=name)
     return model
+
+
+# ------------------------------------------------- registry of numerical models
+#: numerical substructures a scenario selects by ``numerical.model``; each
+#: factory takes its parameters (``numerical.<field>``) and the ``plant`` name and
+#: returns ``(model, extra)`` (``extra``: the emulated system of ``emulated-mdof``)
+MODELS = Registry("numerical model", key="numerical.model", prefix="numerical.")
+
+_POS = {"lo": 0.0, "lo_open": True}
+
+
+@dataclass(frozen=True)
+class EmulatedMdofParams:
+    """The emulated system of Figure 6.5 / Table 6.2 (section 6.6), numerical part."""
+
+    n_dof: int = param(10, lo=1, doc="number of numerical DOFs")
+    top_mass_kg: float = param(150.0, unit="kg", **_POS, doc="mass of the top DOF")
+    mass_kg: float = param(150.0, unit="kg", **_POS, doc="mass of the other DOFs")
+    spring_N_mm: float = param(250.0, unit="N/mm", **_POS,
+                               doc="spring rate between numerical masses")
+    yield_kN: float = param(2.0, unit="kN", **_POS, doc="spring yield force F_y")
+    hardening_ratio: float = param(0.5, lo=0.0, hi=1.0, hi_open=True,
+                                   doc="strain hardening ratio delta")
+    nonlinear: bool = param(True, doc="use the bilinear hysteretic springs (section 6.4)")
+    spring_damping_N_s_m: float = param(10.0, unit="N s/m", lo=0.0,
+                                        doc="relative damping per spring")
+    absolute_damping_N_s_m: float = param(180.0, unit="N s/m", lo=0.0,
+                                          doc="absolute damping per mass")
+
+
+@MODELS.register("emulated-mdof", params=EmulatedMdofParams,
+                 doc="emulated MDOF system of Figure 6.5 / Table 6.2 (sections 6.6, 6.8)")
+def _emulated_model(p: EmulatedMdofParams, *, plant: str) -> tuple[StructuralModel, Any]:
+    em = emulated_mdof(
+        p.n_dof, float(p.top_mass_kg), mass_kg=float(p.mass_kg),
+        spring_N_m=float(p.spring_N_mm) * 1e3,
+        yield_force_N=float(p.yield_kN) * 1e3 if p.nonlinear else None,
+        hardening_ratio=float(p.hardening_ratio),
+        relative_damping_N_s_m=float(p.spring_damping_N_s_m),
+        absolute_damping_N_s_m=float(p.absolute_damping_N_s_m),
+    )
+    return em.numerical, em
+
+
+_CHAIN_ENDS = ("free", "fixed", "moving")
+
+
+@dataclass(frozen=True)
+class ChainParams:
+    """Masses in series between springs (Figure 3.4; the chapter 5 tests, Figures 5.2-5.7).
+
+    ``right`` defaults to ``free`` with ``n - 1`` springs, else ``fixed``; the
+    interface defaults to the last DOF.
+    """
+
+    masses_kg: list[float] = param(unit="kg", doc="masses")
+    springs_N_mm: list[float] = param(unit="N/mm", doc="spring rates, left to right")
+    left: str = param("free", choices=_CHAIN_ENDS, doc="left end")
+    right: str | None = param(None, choices=_CHAIN_ENDS,
+                              doc="right end (default free with n - 1 springs, else fixed)")
+    spring_damping_N_s_m: float = param(0.0, unit="N s/m", doc="relative damping per spring")
+    absolute_damping_N_s_m: float = param(0.0, unit="N s/m", doc="absolute damping per mass")
+    interface_dofs: list[int] | None = param(
+        None, doc="0-based interface DOF indices (default: the last DOF)")
+
+
+@MODELS.register("chain", params=ChainParams,
+                 doc="masses in series with springs and moving supports (chapter 5)")
+def _chain_model(p: ChainParams, *, plant: str) -> tuple[StructuralModel, Any]:
+    masses = p.masses_kg
+    springs = [float(k) * 1e3 for k in p.springs_N_mm]
+    right = p.right or ("free" if len(springs) == len(masses) - 1 else "fixed")
+    need = len(masses) - 1 + sum(end != "free" for end in (p.left, right))
+    if len(springs) != need:
+        raise ParameterError("springs_N_mm", len(springs),
+                             f"ends {p.left}/{right} need {need} springs")
+    model = chain(
+        masses, springs, left=p.left, right=right,
+        relative_damping_N_s_m=float(p.spring_damping_N_s_m),
+        absolute_damping_N_s_m=float(p.absolute_damping_N_s_m),
+        interface_dofs=p.interface_dofs if p.interface_dofs is not None else [len(masses) - 1],
+    )
+    return model, None
+
+
+@dataclass(frozen=True)
+class MatricesParams:
+    """Any linear model given by its matrices (interface default: the last DOF)."""
+
+    masses_kg: list[float] = param(unit="kg", doc="masses (diagonal of M)")
+    stiffness_N_m: list[list[float]] = param(unit="N/m", doc="stiffness matrix K")
+    damping_N_s_m: list[list[float]] | None = param(
+        None, unit="N s/m", doc="damping matrix C (default zero)")
+    interface_dofs: list[int] | None = param(
+        None, doc="0-based interface DOF indices (default: the last DOF)")
+
+
+@MODELS.register("matrices", params=MatricesParams, doc="M, C, K given as matrices")
+def _matrices_model(p: MatricesParams, *, plant: str) -> tuple[StructuralModel, Any]:
+    n = len(p.masses_kg)
+    C = p.damping_N_s_m if p.damping_N_s_m is not None else [[0.0] * n for _ in range(n)]
+    try:
+        K, C, m = (np.array(a, dtype=float) for a in (p.stiffness_N_m, C, p.masses_kg))
+    except (TypeError, ValueError):
+        raise ParameterError("stiffness_N_m", p.stiffness_N_m,
+                             "must be a matrix of numbers") from None
+    dofs = p.interface_dofs if p.interface_dofs is not None else [n - 1]
+    try:
+        return StructuralModel(m, C, K, interface_dofs=dofs), None
+    except ScenarioError as exc:  # StructuralModel names its own arguments
+        raise ParameterError(exc.key, exc.value, exc.reason) from None

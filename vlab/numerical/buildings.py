@@ -44,14 +44,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vlab.core.errors import ModelError
-from vlab.numerical.builders import shear_building
+from vlab.core.errors import ModelError, ParameterError
+from vlab.core.params import param
+from vlab.numerical.builders import MODELS, shear_building
 from vlab.numerical.elements import _param
 from vlab.numerical.model import StructuralModel
 from vlab.numerical.tmd import TMDDesign, attach_tmd, design_tmd
 
 __all__ = [
     "Building20",
+    "Building20Params",
     "building_20storey",
     "column_stiffness",
     "storey_mass",
@@ -294,3 +296,33 @@ def building_20storey(
         physical_column_stiffness_N_m=kp, column_stiffness_matrix_N_m=kphys_col,
         physical_stiffness_N_m=N_COLUMNS * kphys_col, tmd=design,
     )
+
+
+@dataclass(frozen=True)
+class Building20Params:
+    """``numerical.model = "building-20storey"`` (sections 7.2.1-7.2.2, 7.5)."""
+
+    scale: float = param(0.4, lo=0.0, lo_open=True, hi=1.0,
+                         doc="building scale (1.0 or 0.4 in the thesis)")
+    tmd: bool = param(False, doc="add the tuned-mass damper of section 7.5")
+
+
+@MODELS.register("building-20storey", params=Building20Params,
+                 doc="20-storey braced building of chapter 7 (section 7.2.2)")
+def _building_model(p: Building20Params, *, plant: str) -> tuple[StructuralModel, None]:
+    """The whole building (``plant = "none"``) or its numerical part (``mujoco``, column rig).
+
+    Section 7.2.1: storeys 1-2 of one column are the MuJoCo column rig (the
+    40 % specimen); the numerical part lacks their four columns, interface
+    DOFs = floors 1 and 2.
+    """
+    scale = float(p.scale)
+    if plant not in ("none", "mujoco"):
+        raise ParameterError("plant", plant,
+                             "building-20storey runs with plant=none or mujoco (column rig)")
+    building = building_20storey(scale=scale, tmd=bool(p.tmd))
+    if plant == "mujoco":
+        if abs(scale - 0.4) > 1e-12:
+            raise ParameterError("scale", scale, "the column rig is the 40 % model")
+        return building.numerical, None
+    return building.full, None

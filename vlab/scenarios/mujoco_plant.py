@@ -66,27 +66,9 @@ def _field_schema(prefix: str, cls: type) -> dict[str, tuple[tuple[type, ...], s
     return out
 
 
-#: Scenario keys added by the MuJoCo plant (merged into the loader's schema).
+#: ``actuator.*`` / ``controller.*``: the fields of the plant's parameter classes
+#: (a legacy source of :mod:`vlab.scenarios.schema` until the plant registry declares them)
 MUJOCO_SCHEMA: dict[str, tuple[tuple[type, ...], str]] = {
-    "rig.config": ((str,), "rig configuration (vlab.rigs.configs.CONFIGS name, or column)"),
-    "rig.interface": ((list,), "rig actuators on the numerical interface DOFs, in order"),
-    "rig.excitation_actuator": ((str,), "rig actuator applying a physical-side sine sweep"),
-    "rig.spring_N_mm": (_NUM, "specimen spring (spring_test: 0 = bare actuator; sdof), N/mm"),
-    "rig.spring_hardening_N_m3": (_NUM, "cubic stiffening of the spring_test specimen, N/m^3"),
-    "rig.mass_kg": (_NUM, "specimen mass (sdof, opposed_sdof), kg"),
-    "rig.damping_N_s_m": (_NUM, "specimen absolute damping (sdof), N s/m"),
-    "rig.timestep_ms": (_NUM, "MuJoCo physics step, ms (divides the 0.2 ms controller period)"),
-    "interlock.stroke_mm": (_NUM, "stroke interlock, mm (default 75)"),
-    "interlock.force_kN": (_NUM, "load-cell force interlock, kN (default 12.5)"),
-    "interlock.velocity_m_s": (_NUM, "piston velocity interlock, m/s (default 1.67)"),
-    "seed": ((int,), "measurement-noise seed"),
-    "excitation.frequency_hz": (_NUM, "triangle-wave frequency, Hz (open-loop)"),
-    "excitation.offset_mm": (_NUM, "mean piston position of an open-loop test, mm"),
-    "excitation.ramp_s": (_NUM, "time to ramp to the offset before the waveform, s"),
-    "opposition.actuator": ((str,), "second actuator opposing an open-loop test (4.4.9)"),
-    "opposition.amplitude_mm": (_NUM, "opposing sine-sweep amplitude, mm"),
-    "opposition.f_start_hz": (_NUM, "opposing sine-sweep start frequency, Hz"),
-    "opposition.f_end_hz": (_NUM, "opposing sine-sweep end frequency, Hz"),
     **_field_schema("actuator", ActuatorParams),
     **_field_schema("controller", ControllerParams),
 }
@@ -140,17 +122,47 @@ def build_mujoco_plant(sc, sub_step_s: float, n_interface: int,
         interface stiffness/damping matrices ``K_N_m``/``C_N_s_m`` (already
         multiplied by ``force_scale``).
     """
-    from vlab.rigs.carriage import CarriageRig
+    from vlab.transfer.servo import ServoHydraulicPlant
+
+    config = _rig_config(sc)
+    rig = _make_rig(config, _rig_kwargs(sc, config))
+    names = list(rig.interface_names)
+    interface = _interface(sc, config, names, n_interface)
+    commands, exc = _commands(sc, config, names, interface, sweep, drives or {})
+    held = [n for n in names if n not in interface and n not in commands]
+    for n in held:  # hydraulics on, holding the central position (a "stationary" actuator)
+        commands[n] = _hold
+    plant = ServoHydraulicPlant(
+        rig, tuple(interface), sub_step_s=sub_step_s, drives=commands,
+        actuator=_section(sc, "actuator", ActuatorParams),
+        controller=_section(sc, "controller", ControllerParams),
+        limits=_interlocks(sc), force_scale=force_scale, seed=int(sc.get("seed")),
+    )
+    K, C = rig.interface_stiffness(list(interface))  # what the specimen presents (both rigs)
+    info = {"rig_config": config, "interface": list(interface), "excitation_actuator": exc,
+            "held": held,
+            "K_N_m": force_scale * K, "C_N_s_m": force_scale * C}
+    return plant, info
+
+
+def _rig_config(sc) -> str:
+    """``rig.config``: a carriage-rig configuration, a chapter 4 specimen or the column."""
     from vlab.rigs.configs import CONFIGS
     from vlab.rigs.specimens import SPECIMENS
-    from vlab.transfer.servo import InterlockLimits, ServoHydraulicPlant
 
     available = sorted({*CONFIGS, *SPECIMENS, COLUMN})
     config = sc.get("rig.config")
     if config not in available:
         raise ScenarioError("rig.config", config,
                             f"plant 'mujoco' needs a rig; choose one of {available}")
-    dt_ms = float(sc.get("rig.timestep_ms", 0.1))
+    return config
+
+
+def _rig_kwargs(sc, config: str) -> dict[str, Any]:
+    """Keyword arguments of the rig builder: physics step, specimen and discrepancy keys."""
+    from vlab.rigs.specimens import SPECIMENS
+
+    dt_ms = float(sc.get("rig.timestep_ms"))
     if not dt_ms > 0:
         raise ScenarioError("rig.timestep_ms", dt_ms, "must be > 0 ms")
     kw: dict[str, Any] = {"timestep_s": dt_ms * 1e-3}
@@ -173,27 +185,47 @@ def build_mujoco_plant(sc, sub_step_s: float, n_interface: int,
         if config != "discrepancy_rig":
             raise ScenarioError(f"rig.{name}", val, "only used with rig.config = discrepancy_rig")
         kw[name] = val
+    return kw
+
+
+def _make_rig(config: str, kw: dict[str, Any]):
+    """The carriage rig of ``config`` (chapters 4-6) or the column rig (chapter 7)."""
     if config == COLUMN:  # the two-storey column of chapter 7 (vlab.rigs.column)
         from vlab.rigs.column import ColumnRig, ColumnRigConfig
 
-        rig = ColumnRig(ColumnRigConfig(timestep_s=kw["timestep_s"]))
-    else:
-        build = SPECIMENS[config][0] if config in SPECIMENS else CONFIGS[config]
-        rig = CarriageRig(build(**kw), meshes=False)
-    names = list(rig.interface_names)
-    interface = sc.get("rig.interface", ["act1"])
+        return ColumnRig(ColumnRigConfig(timestep_s=kw["timestep_s"]))
+    from vlab.rigs.carriage import CarriageRig
+    from vlab.rigs.configs import CONFIGS
+    from vlab.rigs.specimens import SPECIMENS
+
+    build = SPECIMENS[config][0] if config in SPECIMENS else CONFIGS[config]
+    return CarriageRig(build(**kw), meshes=False)
+
+
+def _interface(sc, config: str, names: list[str], n_interface: int) -> list[str]:
+    """``rig.interface``: one rig actuator per numerical interface DOF."""
+    interface = sc.get("rig.interface")
     if not all(isinstance(n, str) for n in interface) or len(interface) != n_interface:
         raise ScenarioError("rig.interface", interface,
                             f"need {n_interface} actuator name(s) from {names}")
     for n in interface:
         if n not in names:
             raise ScenarioError("rig.interface", n, f"rig {config} has actuators {names}")
-    extra = dict(drives or {})
+    return interface
+
+
+def _commands(sc, config: str, names: list[str], interface: list[str], sweep: Callable | None,
+              extra: dict[str, Callable[[float], float]]
+              ) -> tuple[dict[str, Callable[[float], float]], str | None]:
+    """Commands of the actuators off the interface: the physical-side sweep and ``extra``.
+
+    Returns the commands and the excitation actuator (``None`` without a sweep).
+    """
     for n in extra:
         if n not in names or n in interface:
             raise ScenarioError("opposition.actuator", n,
                                 f"choose a rig actuator not on the interface from {names}")
-    drives = {}
+    commands = {}
     exc = sc.get("rig.excitation_actuator")
     if sweep is not None:
         if exc is None:
@@ -205,27 +237,20 @@ def build_mujoco_plant(sc, sub_step_s: float, n_interface: int,
         if exc not in names or exc in interface:
             raise ScenarioError("rig.excitation_actuator", exc,
                                 f"choose a rig actuator not on the interface from {names}")
-        drives[exc] = lambda t, s=sweep: float(s(t)[0][0])
+        commands[exc] = lambda t, s=sweep: float(s(t)[0][0])
     elif exc is not None:
         raise ScenarioError("rig.excitation_actuator", exc,
                             "only used with a sine sweep applied to the physical side")
-    drives.update(extra)
-    held = [n for n in names if n not in interface and n not in drives]
-    for n in held:  # hydraulics on, holding the central position (a "stationary" actuator)
-        drives[n] = _hold
-    limits = InterlockLimits(
-        stroke_m=float(sc.get("interlock.stroke_mm", 75.0)) * 1e-3,
-        force_N=float(sc.get("interlock.force_kN", 12.5)) * 1e3,
-        velocity_m_s=float(sc.get("interlock.velocity_m_s", 1.67)),
+    commands.update(extra)
+    return commands, exc
+
+
+def _interlocks(sc):
+    """``interlock.*``: the plant's stroke, force and velocity interlocks (SI)."""
+    from vlab.transfer.servo import InterlockLimits
+
+    return InterlockLimits(
+        stroke_m=float(sc.get("interlock.stroke_mm")) * 1e-3,
+        force_N=float(sc.get("interlock.force_kN")) * 1e3,
+        velocity_m_s=float(sc.get("interlock.velocity_m_s")),
     )
-    plant = ServoHydraulicPlant(
-        rig, tuple(interface), sub_step_s=sub_step_s, drives=drives,
-        actuator=_section(sc, "actuator", ActuatorParams),
-        controller=_section(sc, "controller", ControllerParams),
-        limits=limits, force_scale=force_scale, seed=int(sc.get("seed", 0)),
-    )
-    K, C = rig.interface_stiffness(list(interface))  # what the specimen presents (both rigs)
-    info = {"rig_config": config, "interface": list(interface), "excitation_actuator": exc,
-            "held": held,
-            "K_N_m": force_scale * K, "C_N_s_m": force_scale * C}
-    return plant, info

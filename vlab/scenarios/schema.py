@@ -1,0 +1,531 @@
+"""The scenario schema, generated from parameter dataclasses and registries.
+
+Every scenario key is declared once, as a field made with
+:func:`vlab.core.params.param` (type, default, unit, bounds, one-line doc):
+
+* the scenario layer's own sections below (:class:`TopLevel`,
+  :class:`PhysicalSection`, :class:`ExcitationSection`, ...);
+* the parameters dataclass of every entry of every registry in
+  :data:`vlab.core.registry.REGISTRIES` (key ``registry.prefix + field``),
+  and the registry's selector key (``numerical.model``,
+  ``excitation.kind``, ...) with the registered names as its choices;
+* the sources in :func:`_legacy_sources`, until their component's
+  registry declares them.
+
+From these, :data:`SCHEMA` (dotted key -> (types, description), what the
+loader checks), :data:`FIELD_DEFAULTS` (the value
+:meth:`~vlab.scenarios.loader.Scenario.get` falls back to when a key is
+unset) and :data:`DEFAULTS` (the defaults written into every run's
+``scenario.toml``) are generated, and :func:`markdown_table` renders the
+key table of ``docs/scenarios.md`` (``python -m vlab.scenarios.schema
+--markdown``).
+
+Two notions of default are kept apart: :data:`DEFAULTS` is the fixed set of
+keys every scenario carries (:data:`WRITTEN`); :data:`FIELD_DEFAULTS` is the
+default of every field that has one.  A key whose default depends on other
+keys (``numerical.right``, ``excitation.ramp_s``, ...) has none here: the
+builder states that logic and the field's doc says so.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import importlib
+import sys
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+from vlab.core.params import ParamInfo, param, param_info
+from vlab.core.registry import REGISTRIES, Registry
+
+__all__ = [
+    "DEFAULTS",
+    "FIELD_DEFAULTS",
+    "KEYS",
+    "PLANTS",
+    "SCHEMA",
+    "STRING_LISTS",
+    "WRITTEN",
+    "CompensationSection",
+    "ExcitationSection",
+    "InterlockSection",
+    "Key",
+    "NumericalSection",
+    "OppositionSection",
+    "PhysicalSection",
+    "SafetySection",
+    "TopLevel",
+    "markdown_table",
+]
+
+#: modules whose import fills :data:`REGISTRIES` (a registry in another module is
+#: added here when it lands; rigs and twins import MuJoCo, so they are not yet)
+_COMPONENT_MODULES = (
+    "vlab.numerical.builders",
+    "vlab.numerical.buildings",
+    "vlab.numerical.integrators",
+    "vlab.hybrid.excitation",
+    "vlab.hybrid.executive",
+    "vlab.compensation",
+    "vlab.transfer.plants",
+)
+
+#: plants of ``plant`` (a tuple until the plant registry exists)
+PLANTS = ("mujoco", "ideal", "none")
+
+_POSITIVE = {"lo": 0.0, "lo_open": True}
+
+
+# ----------------------------------------------------------- scenario sections
+@dataclass(frozen=True)
+class TopLevel:
+    """Top-level keys: clocks, duration, what is tested (section 6.2 clocks)."""
+
+    name: str | None = param(None, doc="scenario name (default: the file's stem)")
+    description: str | None = param(None, doc="one-line description")
+    integrator: str = param("newmark-explicit", doc="time integrator")
+    main_step_ms: float = param(5.0, unit="ms", **_POSITIVE, doc="main (integration) step T")
+    sub_step_ms: float = param(0.2, unit="ms", **_POSITIVE,
+                               doc="sub-step t (controller rate; divides T)")
+    duration_s: float = param(10.0, unit="s", **_POSITIVE, doc="experiment duration")
+    plant: str = param("mujoco", choices=PLANTS,
+                       doc="physical substructure and transfer system")
+    experiment: str = param("hybrid", choices=("hybrid", "open-loop"),
+                            doc="hybrid test, or commands straight to the actuators")
+    seed: int = param(0, doc="measurement-noise seed")
+
+
+@dataclass(frozen=True)
+class NumericalSection:
+    """``numerical.*``: the model (its parameters come from its registry entry)."""
+
+    model: str | None = param(None, doc="numerical substructure")
+
+
+@dataclass(frozen=True)
+class PhysicalSection:
+    """``physical.*``: the linear physical chain of ``plant = "ideal"``.
+
+    With neither ``masses_kg`` nor ``springs_N_mm`` set, an ``emulated-mdof``
+    scenario takes the emulated system's physical part; else ``masses_kg``
+    defaults to none (a spring-only chain).
+    """
+
+    model: str = param("chain", choices=("chain",),
+                       doc="masses between springs from the interface to the support")
+    masses_kg: list[float] | None = param(None, unit="kg", doc="physical masses")
+    springs_N_mm: list[float] | None = param(
+        None, unit="N/mm", doc="physical spring rates from the interface side")
+    spring_damping_N_s_m: float = param(0.0, unit="N s/m",
+                                        doc="relative damping per physical spring")
+    absolute_damping_N_s_m: float = param(0.0, unit="N s/m",
+                                          doc="absolute damping per physical mass")
+    force_scale: float = param(1.0, doc="interface force multiplier (e.g. 4 columns)")
+
+
+@dataclass(frozen=True)
+class ExcitationSection:
+    """``excitation.*`` beside the waveform's own parameters (open-loop centring).
+
+    ``ramp_s`` defaults to 1 s with an ``offset_mm`` and 0 s without.
+    """
+
+    kind: str = param("none", doc="excitation")
+    offset_mm: float = param(0.0, unit="mm", doc="mean piston position of an open-loop test")
+    ramp_s: float | None = param(None, unit="s", lo=0.0,
+                                 doc="time to ramp to the offset before the waveform "
+                                     "(default 1 with an offset, else 0)")
+
+
+@dataclass(frozen=True)
+class CompensationSection:
+    """``compensation.*`` shared by every scheme (section 2.3 delay compensation)."""
+
+    predictor: str = param("poly3", doc="delay-compensation predictor")
+    estimator: str = param("constant", doc="delay / amplitude estimator")
+    delay_ms: float = param(0.0, unit="ms", doc="delay estimate for forward prediction")
+    amplitude_factor: float = param(1.0, doc="amplitude factor")
+
+
+@dataclass(frozen=True)
+class SafetySection:
+    """``safety.*``: the executive's abort limits."""
+
+    stroke_mm: float = param(75.0, unit="mm", doc="actuator stroke limit")
+    max_displacement_m: float = param(5.0, unit="m",
+                                      doc="divergence limit on numerical displacements")
+
+
+@dataclass(frozen=True)
+class InterlockSection:
+    """``interlock.*``: the servo-hydraulic plant's interlocks (trip the hydraulics)."""
+
+    stroke_mm: float = param(75.0, unit="mm", doc="stroke interlock")
+    force_kN: float = param(12.5, unit="kN", doc="load-cell force interlock")
+    velocity_m_s: float = param(1.67, unit="m/s", doc="piston velocity interlock")
+
+
+@dataclass(frozen=True)
+class OppositionSection:
+    """``opposition.*``: a second actuator opposing an open-loop test (section 4.4.9)."""
+
+    actuator: str | None = param(None, doc="opposing rig actuator")
+    amplitude_mm: float | None = param(None, unit="mm", doc="opposing sine-sweep amplitude")
+    f_start_hz: float = param(0.0, unit="Hz", doc="opposing sine-sweep start frequency")
+    f_end_hz: float | None = param(None, unit="Hz", doc="opposing sine-sweep end frequency")
+
+
+_SECTIONS: tuple[tuple[str, type], ...] = (
+    ("", TopLevel), ("numerical.", NumericalSection), ("physical.", PhysicalSection),
+    ("excitation.", ExcitationSection), ("compensation.", CompensationSection),
+    ("safety.", SafetySection), ("interlock.", InterlockSection),
+    ("opposition.", OppositionSection),
+)
+
+#: keys written with their default into every scenario (``Scenario.nested``)
+WRITTEN = ("integrator", "main_step_ms", "sub_step_ms", "duration_s", "plant",
+           "compensation.predictor", "compensation.estimator", "compensation.delay_ms",
+           "compensation.amplitude_factor", "excitation.kind")
+
+#: list-valued keys that hold names, not numbers
+STRING_LISTS = frozenset({"rig.interface"})
+
+
+# -------------------------------------------------------------- legacy sources
+_NUM = (int, float)
+_LIST = (list,)
+
+
+@dataclass(frozen=True)
+class _IntegratorKeys:
+    """Until the integrator registry declares its schemes' parameters."""
+
+    alpha: float | None = param(None, doc="alpha of alpha-osm / alpha-method, in [-1/3, 0]")
+    eos_gain: float | None = param(
+        None, doc="end-of-step correction gain of the sub-step feedback schemes (Eq. 6.18)")
+
+
+@dataclass(frozen=True)
+class _TaskKeys:
+    """Until the task-cost and sub-step generator registries declare them (section 6.2)."""
+
+    cost_model: str = param("none", doc="task-cost model (none alias zero)")
+    cost_scale: float = param(1.0, lo=0.0, lo_open=True,
+                              doc="multiplier of both task costs (2 = a machine twice as slow)")
+    substep_extra_us: float | None = param(None, unit="us",
+                                           doc="extra CPU time of every sub-step task (dsp)")
+    generator: str = param("continuity", doc="sub-step generator (Eq. 6.1-6.3, 6.2.5)")
+    decay_substeps: int | None = param(None, doc="sub-steps over which decay removes the error")
+
+
+@dataclass(frozen=True)
+class _RigKeys:
+    """Until the rig / plant registry declares them (``plant = "mujoco"``)."""
+
+    config: str | None = param(None, doc="rig configuration (vlab.rigs.configs.CONFIGS name, "
+                                         "a specimen, or column)")
+    interface: list[str] = param(default_factory=lambda: ["act1"],
+                                 doc="rig actuators on the numerical interface DOFs, in order")
+    excitation_actuator: str | None = param(
+        None, doc="rig actuator applying a physical-side sine sweep (default: a spare one)")
+    spring_N_mm: float | None = param(
+        None, unit="N/mm", doc="specimen spring (spring_test: 0 = bare actuator; sdof)")
+    spring_hardening_N_m3: float | None = param(
+        None, unit="N/m^3", doc="cubic stiffening of the spring_test specimen")
+    mass_kg: float | None = param(None, unit="kg", doc="specimen mass (sdof, opposed_sdof)")
+    damping_N_s_m: float | None = param(None, unit="N s/m",
+                                        doc="specimen absolute damping (sdof)")
+    timestep_ms: float = param(0.1, unit="ms", **_POSITIVE,
+                               doc="MuJoCo physics step (divides the 0.2 ms controller period)")
+
+
+def _discrepancy_keys() -> dict[str, tuple[tuple[type, ...], str]]:
+    """``rig.*`` of the discrepancy twins and ``discrepancy.*`` (docs/discrepancy.md)."""
+    out: dict[str, tuple[tuple[type, ...], str]] = {
+        f"rig.{key}": ((int, float, list), desc) for key, desc in (
+            ("masses_kg", "carriage moving masses, kg (one or 3 numbers)"),
+            ("springs_N_m", "spring rates k0..k3 from actuator 1, N/m (one or 4 numbers)"),
+            ("spring_damping_N_s_m", "relative damping per spring, N s/m (one or 4)"),
+            ("bearing_damping_N_s_m", "absolute (bearing) damping per carriage, N s/m (one or 3)"),
+            ("coulomb_N", "bearing Coulomb friction per carriage, N (one or 3)"),
+            ("hardening_N_m3", "cubic spring hardening k3, N/m^3 (one or 4)"),
+            ("backlash_m", "total free play per spring, m (one or 4)"),
+            ("hysteresis_k_N_m", "Jenkins element stiffness per spring, N/m (one or 4)"),
+            ("hysteresis_fy_N", "Jenkins element slip force per spring, N (one or 4)"),
+            ("gap_m", "gapped stop free travel per carriage, m (< 0: none; one or 3)"),
+            ("gap_k_N_m", "gapped stop stiffness per carriage, N/m (one or 3)"),
+            ("gap_side", "gapped stop side per carriage: +1, -1 or 0 (one or 3)"))}
+    out.update({
+        "rig.storey_stiffness_N_m": (_LIST, "column: linear storey stiffnesses, N/m "
+                                            "(two; 702e3, 693e3)"),
+        "rig.ei_factor": (_LIST, "column: factor on the column EI per storey (two; 1 = nominal)"),
+        "rig.connection_stiffness_Nm_rad": (_LIST, "column: extra end-connection rotational "
+                                            "stiffness per storey, N m/rad (two; 1e30 = none)"),
+        "rig.storey_fy_MPa": (_LIST, "column: yield stress per storey, MPa (two)"),
+        "rig.fy_MPa": (_NUM, "column: yield stress of both storeys, MPa (340)"),
+        "rig.bearing_friction_N": (_NUM, "column: ball-bearing friction under the beam 2, N (2)"),
+        "rig.beam_mass_kg": (_NUM, "column: floor-beam mass, kg (14)"),
+        "rig.hinge_damping_s": (_NUM, "column: stiffness-proportional hinge damping time, s"),
+        "discrepancy.twin": ((str,), "twin kind: carriages (default) | actuator | column"),
+        "discrepancy.max_effects": ((int,), "most effects the workflow adds"),
+        "discrepancy.noise_gap": (_NUM, "gap at or below which the residual is noise (~1.3)"),
+        "discrepancy.min_improvement": (_NUM, "least relative gap reduction to add an effect"),
+        "discrepancy.fit_window_s": (_NUM, "replay window of the parameter fits, s"),
+        "discrepancy.fit_timestep_ms": (_NUM, "MuJoCo step of the parameter fits, ms"),
+        "discrepancy.final_timestep_ms": (_NUM, "MuJoCo step of the full-record replays, ms"),
+        "discrepancy.n_fit": ((int,), "screened candidates fitted by replay per round"),
+        "discrepancy.max_evaluations": ((int,), "replays per candidate fit"),
+        "discrepancy.actuator.command_delay_s": (_NUM, "extra command-path latency of act1, s"),
+        "discrepancy.actuator.command_gain": (_NUM, "amplitude factor of the act1 command "
+                                                    "path (-)"),
+        "discrepancy.actuator.valve_v_max_m_s": (_NUM, "valve flow limit of act1 as no-load "
+                                                       "piston speed, m/s"),
+    })
+    sensors = {ch: "SI" for ch in ("act1_force", "c1_disp", "c2_disp", "c3_disp", "c1_acc",
+                                   "c2_acc", "c3_acc")}
+    sensors.update(act1_disp="m", act2_force="N")
+    for ch, offset_unit in sensors.items():
+        for p, unit in (("delay_s", "s"), ("gain", "-"), ("offset", offset_unit)):
+            out[f"discrepancy.sensor.{ch}.{p}"] = (_NUM, f"{p} of the {ch} sensor ({unit})")
+    return out
+
+
+def _compensation_algorithm_keys() -> dict[str, tuple[tuple[type, ...], str]]:
+    """``compensation.<param>`` of every predictor / estimator (docs/compensation.md)."""
+    from vlab.compensation import _params
+
+    out: dict[str, tuple[tuple[type, ...], str]] = {}
+    for keys in (*_params.ALGORITHM_KEYS.values(), _params.LIMIT_KEYS):
+        for k in keys:
+            if k == "record":
+                out[f"compensation.{k}"] = ((str,), "pre-recorded history file (.npz from a "
+                                                    "previous run)")
+            elif k in ("lsq_order", "lsq_points", "laguerre_order", "record_poles"):
+                out[f"compensation.{k}"] = ((int,), f"{k} (integer)")
+            else:
+                out[f"compensation.{k}"] = (_NUM, f"{k} (see docs/compensation.md)")
+    return out
+
+
+def _legacy_sources() -> list[tuple[str, Any]]:
+    """LEGACY: keys declared here until their component's registry declares them.
+
+    Each item is ``(until, source)``; ``source`` is ``(prefix, dataclass)`` or a
+    dict ``key -> (types, description)``.  A key also declared by a registry
+    must have the same types (checked at import), so the lead deletes an item
+    once its registry is merged.
+    """
+    from vlab.scenarios.mujoco_plant import MUJOCO_SCHEMA
+
+    return [
+        ("until the integrator registry declares alpha / eos_gain", ("", _IntegratorKeys)),
+        ("until the compensation registries declare their parameter dataclasses "
+         "(vlab/compensation/_params.py)", _compensation_algorithm_keys()),
+        ("until the task-cost / sub-step generator registries declare tasks.*",
+         ("tasks.", _TaskKeys)),
+        ("until the rig / plant registry declares rig.*", ("rig.", _RigKeys)),
+        ("until the plant registry declares actuator.* / controller.* "
+         "(mujoco_plant._field_schema)", MUJOCO_SCHEMA),
+        ("until the discrepancy-twin registry declares rig.* / discrepancy.*",
+         _discrepancy_keys()),
+    ]
+
+
+#: selector key -> names, until a registry with that key exists (descriptions only)
+_LEGACY_CHOICES: dict[str, tuple[str, ...]] = {
+    "integrator": ("newmark-explicit", "cdm", "chang", "osm", "alpha-osm", "caam",
+                   "alpha-method"),
+    "compensation.predictor": ("none", "poly3", "poly3-fb", "poly3-fb2", "lsq", "lpa",
+                               "laguerre"),
+    "compensation.estimator": ("constant", "darby", "modified-darby", "zero-crossing",
+                               "pre-recorded", "mcsmd"),
+    "tasks.cost_model": ("none", "measured", "dsp"),
+    "tasks.generator": ("continuity", "decay"),
+}
+
+
+# ------------------------------------------------------------------- generator
+@dataclass(frozen=True)
+class Key:
+    """One scenario key as the schema knows it.
+
+    Attributes
+    ----------
+    key : str
+        Dotted scenario key.
+    info : ParamInfo
+        The declared field (types, unit, bounds, doc); ``info.default`` is
+        the field default, ``None`` when there is none or it depends on context.
+    source : str
+        Where it is declared (section class, ``registry <role>`` or ``legacy: ...``).
+    used_by : dict
+        Registry entry name -> its default, for the parameters of registry entries.
+    choices : tuple of str
+        Names a selector key accepts (from the registry).
+    verbatim : bool
+        ``info.doc`` is the whole description (a legacy ``key -> (types, text)`` source).
+    """
+
+    key: str
+    info: ParamInfo
+    source: str
+    used_by: dict[str, Any] = dataclasses.field(default_factory=dict)
+    choices: tuple[str, ...] = ()
+    verbatim: bool = False
+
+    @property
+    def description(self) -> str:
+        """The one-line description of :data:`SCHEMA` (doc, unit, bounds, choices, users)."""
+        if self.verbatim:
+            text = self.info.doc
+        else:
+            text = dataclasses.replace(self.info,
+                                       choices=self.choices or self.info.choices).describe()
+        if self.used_by:
+            text += f" [{', '.join(self.used_by)}]"
+        return text
+
+
+def _from_dataclass(prefix: str, cls: type, source: str) -> list[Key]:
+    return [Key(prefix + i.name, i, source) for i in param_info(cls)]
+
+
+def _from_dict(decl: dict[str, tuple[tuple[type, ...], str]], source: str) -> list[Key]:
+    return [Key(k, ParamInfo(k.rsplit(".", 1)[-1], types, None, "", desc), source,
+                verbatim=True) for k, (types, desc) in decl.items()]
+
+
+def _from_registry(reg: Registry) -> list[Key]:
+    """Parameter keys of every entry (with each entry's default) and the selector key."""
+    infos = reg.parameter_keys()  # checks that entries agree on the types of a shared key
+    used: dict[str, dict[str, Any]] = {k: {} for k in infos}
+    for entry in reg.values():
+        for info in entry.parameters():
+            used[reg.prefix + info.name][entry.name] = info.default
+    out = []
+    for key, info in infos.items():
+        defaults = list(used[key].values())
+        agreed = defaults[0] if all(d == defaults[0] for d in defaults) else None
+        out.append(Key(key, dataclasses.replace(info, default=agreed), f"registry {reg.role}",
+                       used_by=used[key]))
+    return out
+
+
+def _merge(keys: Iterable[Key], into: dict[str, Key]) -> None:
+    """Add ``keys``; a key declared twice must have the same types (first one kept)."""
+    for k in keys:
+        old = into.get(k.key)
+        if old is None:
+            into[k.key] = k
+        elif set(old.info.types) != set(k.info.types):
+            raise TypeError(f"scenario key {k.key} declared as {old.info.types} by {old.source} "
+                            f"and as {k.info.types} by {k.source}")
+
+
+_ORDER = ("", "numerical", "physical", "excitation", "compensation", "safety", "tasks", "rig",
+          "interlock", "opposition", "actuator", "controller", "discrepancy")
+
+
+def _rank(key: str) -> int:
+    head = key.split(".", 1)[0] if "." in key else ""
+    return _ORDER.index(head) if head in _ORDER else len(_ORDER)
+
+
+def _selector_choices(keys: dict[str, Key]) -> None:
+    """Give every selector key the names of the registries it selects (else legacy names)."""
+    names: dict[str, list[str]] = {}
+    for reg in REGISTRIES.values():
+        names.setdefault(reg.key, []).extend(n for n in reg.names()
+                                             if n not in names.get(reg.key, []))
+    for key, choices in {**_LEGACY_CHOICES, **names}.items():
+        if key in keys:
+            keys[key] = dataclasses.replace(keys[key], choices=tuple(choices))
+        else:
+            info = ParamInfo(key.rsplit(".", 1)[-1], (str,), None, "", "selector")
+            keys[key] = Key(key, info, "registry selector", choices=tuple(choices))
+
+
+def _build() -> dict[str, Key]:
+    """Every key: registries first, then the scenario sections, then the legacy sources."""
+    for module in _COMPONENT_MODULES:
+        importlib.import_module(module)
+    keys: dict[str, Key] = {}
+    for reg in REGISTRIES.values():
+        _merge(_from_registry(reg), keys)
+    for prefix, cls in _SECTIONS:
+        _merge(_from_dataclass(prefix, cls, cls.__name__), keys)
+    for until, source in _legacy_sources():
+        label = f"legacy: {until}"
+        _merge(_from_dataclass(*source, label) if isinstance(source, tuple)
+               else _from_dict(source, label), keys)
+    _selector_choices(keys)
+    # by section, its selector first
+    return dict(sorted(keys.items(), key=lambda kv: (_rank(kv[0]), not kv[1].choices)))
+
+
+#: dotted key -> :class:`Key`
+KEYS: dict[str, Key] = _build()
+
+#: dotted key -> (accepted python types, description with units)
+SCHEMA: dict[str, tuple[tuple[type, ...], str]] = {
+    k: (v.info.types, v.description) for k, v in KEYS.items()}
+
+#: dotted key -> default used when the key is unset (keys with a context-free default)
+FIELD_DEFAULTS: dict[str, Any] = {
+    k: v.info.default for k, v in KEYS.items() if v.info.default is not None}
+
+#: the defaults written into every scenario (``scenario.toml`` of a run)
+DEFAULTS: dict[str, Any] = {k: copy.deepcopy(FIELD_DEFAULTS[k]) for k in WRITTEN}
+
+
+# ------------------------------------------------------------------ key table
+def _type_name(types: tuple[type, ...]) -> str:
+    names = {int: "int", float: "number", str: "str", bool: "bool", list: "list"}
+    if set(types) >= {int, float}:
+        rest = [names.get(t, t.__name__) for t in types if t not in (int, float)]
+        return " or ".join(["number", *rest])
+    return " or ".join(names.get(t, t.__name__) for t in types)
+
+
+def _default_text(k: Key) -> str:
+    if k.info.default is not None:
+        return f"`{k.info.default!r}`".replace("'", '"')
+    shown = {name: d for name, d in k.used_by.items() if d is not None}
+    if shown:
+        return "; ".join(f"{name}: `{d!r}`" for name, d in shown.items()).replace("'", '"')
+    return ""
+
+
+def _doc_text(k: Key) -> str:
+    info = k.info
+    text = info.doc or info.name
+    bounds = []
+    if info.lo is not None:
+        bounds.append(f"{'>' if info.lo_open else '>='} {info.lo:g}")
+    if info.hi is not None:
+        bounds.append(f"{'<' if info.hi_open else '<='} {info.hi:g}")
+    if bounds:
+        text += f" ({', '.join(bounds)})"
+    choices = k.choices or info.choices
+    if choices:
+        text += ": " + ", ".join(f"`{c}`" for c in choices)
+    if k.used_by:
+        text += f" [{', '.join(k.used_by)}]"
+    return text.replace("|", "\\|")
+
+
+def markdown_table() -> str:
+    """The key table of ``docs/scenarios.md``: key, type, default, unit, meaning."""
+    rows = ["| key | type | default | unit | meaning |", "|---|---|---|---|---|"]
+    for k in KEYS.values():
+        rows.append(f"| `{k.key}` | {_type_name(k.info.types)} | {_default_text(k)} | "
+                    f"{k.info.unit} | {_doc_text(k)} |")
+    return "\n".join(rows) + "\n"
+
+
+if __name__ == "__main__":  # python -m vlab.scenarios.schema --markdown
+    if sys.argv[1:] != ["--markdown"]:
+        sys.exit("usage: python -m vlab.scenarios.schema --markdown")
+    sys.stdout.write(markdown_table())
