@@ -32,6 +32,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import importlib
+import json
 import sys
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -298,7 +299,7 @@ def _compensation_algorithm_keys() -> dict[str, tuple[tuple[type, ...], str]]:
 
     out: dict[str, tuple[tuple[type, ...], str]] = {}
     for keys in (*_params.ALGORITHM_KEYS.values(), _params.LIMIT_KEYS):
-        for k in keys:
+        for k in sorted(keys):  # frozensets: sorted for a stable schema order
             if k == "record":
                 out[f"compensation.{k}"] = ((str,), "pre-recorded history file (.npz from a "
                                                     "previous run)")
@@ -436,9 +437,9 @@ def _rank(key: str) -> int:
 def _selector_choices(keys: dict[str, Key]) -> None:
     """Give every selector key the names of the registries it selects (else legacy names)."""
     names: dict[str, list[str]] = {}
-    for reg in REGISTRIES.values():
-        names.setdefault(reg.key, []).extend(n for n in reg.names()
-                                             if n not in names.get(reg.key, []))
+    for reg in REGISTRIES.values():  # two registries may share a key (estimators, outer loops)
+        chosen = names.setdefault(reg.key, [])
+        chosen += [n for n in reg.names() if n not in chosen]
     for key, choices in {**_LEGACY_CHOICES, **names}.items():
         if key in keys:
             keys[key] = dataclasses.replace(keys[key], choices=tuple(choices))
@@ -489,13 +490,22 @@ def _type_name(types: tuple[type, ...]) -> str:
     return " or ".join(names.get(t, t.__name__) for t in types)
 
 
+def _literal(value: Any) -> str:
+    """``value`` as a TOML literal (``true``, ``"poly3"``, ``["act1"]``, ``0.2``)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_literal(v) for v in value) + "]"
+    return repr(value)
+
+
 def _default_text(k: Key) -> str:
     if k.info.default is not None:
-        return f"`{k.info.default!r}`".replace("'", '"')
+        return f"`{_literal(k.info.default)}`"
     shown = {name: d for name, d in k.used_by.items() if d is not None}
-    if shown:
-        return "; ".join(f"{name}: `{d!r}`" for name, d in shown.items()).replace("'", '"')
-    return ""
+    return "; ".join(f"{name}: `{_literal(d)}`" for name, d in shown.items())
 
 
 def _doc_text(k: Key) -> str:
