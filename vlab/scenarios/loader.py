@@ -174,7 +174,7 @@ class Scenario:
             return default
         return copy.deepcopy(FIELD_DEFAULTS.get(key))
 
-    def params(self, cls: type, prefix: str) -> Any:
+    def params(self, cls: type | None, prefix: str) -> Any:
         """The parameters dataclass ``cls`` from the keys ``prefix + field``, checked.
 
         A field whose key is unset takes its dataclass default (a required
@@ -186,6 +186,8 @@ class Scenario:
         ScenarioError
             A required key is missing, or a value is out of its declared range.
         """
+        if cls is None:  # a registry entry without parameters
+            return None
         kw = {}
         for f in dataclasses.fields(cls):
             key = prefix + f.name

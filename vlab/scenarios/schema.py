@@ -437,15 +437,17 @@ def _rank(key: str) -> int:
 def _selector_choices(keys: dict[str, Key]) -> None:
     """Give every selector key the names of the registries it selects (else legacy names)."""
     names: dict[str, list[str]] = {}
+    roles: dict[str, str] = {}
     for reg in REGISTRIES.values():  # two registries may share a key (estimators, outer loops)
         chosen = names.setdefault(reg.key, [])
         chosen += [n for n in reg.names() if n not in chosen]
+        roles.setdefault(reg.key, reg.role)
     for key, choices in {**_LEGACY_CHOICES, **names}.items():
         if key in keys:
             keys[key] = dataclasses.replace(keys[key], choices=tuple(choices))
-        else:
-            info = ParamInfo(key.rsplit(".", 1)[-1], (str,), None, "", "selector")
-            keys[key] = Key(key, info, "registry selector", choices=tuple(choices))
+        else:  # a selector no section declares: no default, the registry's role as its doc
+            info = ParamInfo(key.rsplit(".", 1)[-1], (str,), None, "", roles[key])
+            keys[key] = Key(key, info, f"registry {roles[key]}", choices=tuple(choices))
 
 
 def _build() -> dict[str, Key]:
