@@ -46,8 +46,14 @@ __all__ = [
     "build_physical",
 ]
 
-#: domain parameter -> scenario key of the clocks and the integrator (seconds -> ms)
+#: domain parameter -> scenario key (with the unit scale), for :func:`renamed` around
+#: each layer's constructor: the clocks and the integrator, the sweep, the limits
 _CLOCK_KEYS = {"main_step_s": ("main_step_ms", 1e3), "sub_step_s": ("sub_step_ms", 1e3)}
+_WAVE_KEYS = {"amplitude_m": ("excitation.amplitude_mm", 1e3), "duration_s": "duration_s"}
+_SAFETY_KEYS = {"stroke_m": ("safety.stroke_mm", 1e3),
+                "max_displacement_m": "safety.max_displacement_m"}
+_COMPENSATION_KEYS = {"delay_s": ("compensation.delay_ms", 1e3)}
+_TASK_KEYS = {"substep_extra_s": ("tasks.substep_extra_us", 1e6)}
 
 
 @dataclass
@@ -227,7 +233,8 @@ def _excitation(sc: Scenario, model: StructuralModel, plant_name: str,
     entry = _entry(EXCITATIONS, sc, lambda e: e.params.hybrid,
                    "choose " + ", ".join(n for n, e in EXCITATIONS.items() if e.params.hybrid))
     params = sc.params(entry.params, EXCITATIONS.prefix)
-    wave = entry.factory(params, duration)
+    with renamed(_WAVE_KEYS, prefix=EXCITATIONS.prefix):
+        wave = entry.factory(params, duration)
     if entry.params.applies == "ground":
         return _Drive(ground=wave)
     if entry.params.applies == "none":
@@ -320,34 +327,37 @@ def _compensation(sc: Scenario) -> Compensation:
         if k.startswith("compensation.") and k.count(".") == 1
         and k.split(".", 1)[1] not in general
     }
-    return Compensation(
-        predictor=sc.require("compensation.predictor"),
-        estimator=sc.require("compensation.estimator"),
-        delay_s=float(sc.require("compensation.delay_ms")) * 1e-3,
-        amplitude_factor=float(sc.require("compensation.amplitude_factor")),
-        params=table,
-    )
+    with renamed(_COMPENSATION_KEYS, prefix="compensation."):
+        return Compensation(
+            predictor=sc.require("compensation.predictor"),
+            estimator=sc.require("compensation.estimator"),
+            delay_s=float(sc.require("compensation.delay_ms")) * 1e-3,
+            amplitude_factor=float(sc.require("compensation.amplitude_factor")),
+            params=table,
+        )
 
 
 def _safety(sc: Scenario, plant_name: str) -> SafetyLimits:
     """``safety.*``: the executive's stroke and divergence limits."""
-    return SafetyLimits(
-        stroke_m=float(sc.get("safety.stroke_mm")) * 1e-3,
-        max_displacement_m=float(sc.get("safety.max_displacement_m")),
-        check_stroke=plant_name != "none",
-    )
+    with renamed(_SAFETY_KEYS):
+        return SafetyLimits(
+            stroke_m=float(sc.get("safety.stroke_mm")) * 1e-3,
+            max_displacement_m=float(sc.get("safety.max_displacement_m")),
+            check_stroke=plant_name != "none",
+        )
 
 
 def _tasks(sc: Scenario) -> TaskSettings:
     """``tasks.*``: task timing of section 6.2 (cost model, sub-step generator)."""
     extra_us = sc.get("tasks.substep_extra_us")
-    return TaskSettings(
-        cost_model=sc.get("tasks.cost_model"),
-        cost_scale=sc.get("tasks.cost_scale"),
-        substep_extra_s=None if extra_us is None else float(extra_us) * 1e-6,
-        generator=sc.get("tasks.generator"),
-        decay_substeps=sc.get("tasks.decay_substeps"),
-    )
+    with renamed(_TASK_KEYS, prefix="tasks."):
+        return TaskSettings(
+            cost_model=sc.get("tasks.cost_model"),
+            cost_scale=sc.get("tasks.cost_scale"),
+            substep_extra_s=None if extra_us is None else float(extra_us) * 1e-6,
+            generator=sc.get("tasks.generator"),
+            decay_substeps=sc.get("tasks.decay_substeps"),
+        )
 
 
 def _open_loop_waveform(sc: Scenario, length_s: float):
@@ -355,7 +365,9 @@ def _open_loop_waveform(sc: Scenario, length_s: float):
     entry = _entry(EXCITATIONS, sc, lambda e: e.params.open_loop,
                    "an open-loop test needs "
                    + " or ".join(n for n, e in EXCITATIONS.items() if e.params.open_loop))
-    return entry.factory(sc.params(entry.params, EXCITATIONS.prefix), length_s)
+    params = sc.params(entry.params, EXCITATIONS.prefix)
+    with renamed(_WAVE_KEYS, prefix=EXCITATIONS.prefix):
+        return entry.factory(params, length_s)
 
 
 def _ramp(sc: Scenario, duration: float) -> tuple[float, float]:
@@ -375,12 +387,13 @@ def _opposition(sc: Scenario, length_s: float, ramp: float) -> dict[str, OffsetC
     actuator = sc.get("opposition.actuator")
     if actuator is None:
         return {}
-    wave = SineSweep(
-        float(sc.require("opposition.amplitude_mm")) * 1e-3,
-        float(sc.get("opposition.f_start_hz")),
-        float(sc.require("opposition.f_end_hz")),
-        length_s,
-    )
+    with renamed({"amplitude_m": ("opposition.amplitude_mm", 1e3)}, prefix="opposition."):
+        wave = SineSweep(
+            float(sc.require("opposition.amplitude_mm")) * 1e-3,
+            float(sc.get("opposition.f_start_hz")),
+            float(sc.require("opposition.f_end_hz")),
+            length_s,
+        )
     return {actuator: OffsetCommand(wave, 0.0, ramp)}
 
 

@@ -32,7 +32,7 @@ import typing
 from collections.abc import Callable
 from typing import Any
 
-from vlab.core.errors import ScenarioError
+from vlab.core.errors import ScenarioError, renamed
 from vlab.transfer.actuator import ActuatorParams
 from vlab.transfer.controller import ControllerParams
 
@@ -45,6 +45,11 @@ _SPECIMEN_KEYS = ("rig.spring_N_mm", "rig.spring_hardening_N_m3", "rig.mass_kg",
                   "rig.damping_N_s_m")
 
 _NUM = (int, float)
+
+#: InterlockLimits field -> scenario key (with the unit scale)
+_INTERLOCK_KEYS = {"stroke_m": ("interlock.stroke_mm", 1e3),
+                   "force_N": ("interlock.force_kN", 1e-3),
+                   "velocity_m_s": "interlock.velocity_m_s"}
 
 #: ``rig.config`` of the chapter 7 column rig (:class:`vlab.rigs.column.ColumnRig`).
 COLUMN = "column"
@@ -125,19 +130,21 @@ def build_mujoco_plant(sc, sub_step_s: float, n_interface: int,
     from vlab.transfer.servo import ServoHydraulicPlant
 
     config = _rig_config(sc)
-    rig = _make_rig(config, _rig_kwargs(sc, config))
+    with renamed({"timestep_s": ("rig.timestep_ms", 1e3)}):
+        rig = _make_rig(config, _rig_kwargs(sc, config))
     names = list(rig.interface_names)
     interface = _interface(sc, config, names, n_interface)
     commands, exc = _commands(sc, config, names, interface, sweep, drives or {})
     held = [n for n in names if n not in interface and n not in commands]
     for n in held:  # hydraulics on, holding the central position (a "stationary" actuator)
         commands[n] = _hold
-    plant = ServoHydraulicPlant(
-        rig, tuple(interface), sub_step_s=sub_step_s, drives=commands,
-        actuator=_section(sc, "actuator", ActuatorParams),
-        controller=_section(sc, "controller", ControllerParams),
-        limits=_interlocks(sc), force_scale=force_scale, seed=int(sc.get("seed")),
-    )
+    with renamed({"sub_step_s": ("sub_step_ms", 1e3), "force_scale": "physical.force_scale"}):
+        plant = ServoHydraulicPlant(
+            rig, tuple(interface), sub_step_s=sub_step_s, drives=commands,
+            actuator=_section(sc, "actuator", ActuatorParams),
+            controller=_section(sc, "controller", ControllerParams),
+            limits=_interlocks(sc), force_scale=force_scale, seed=int(sc.get("seed")),
+        )
     K, C = rig.interface_stiffness(list(interface))  # what the specimen presents (both rigs)
     info = {"rig_config": config, "interface": list(interface), "excitation_actuator": exc,
             "held": held,
@@ -249,8 +256,9 @@ def _interlocks(sc):
     """``interlock.*``: the plant's stroke, force and velocity interlocks (SI)."""
     from vlab.transfer.servo import InterlockLimits
 
-    return InterlockLimits(
-        stroke_m=float(sc.get("interlock.stroke_mm")) * 1e-3,
-        force_N=float(sc.get("interlock.force_kN")) * 1e3,
-        velocity_m_s=float(sc.get("interlock.velocity_m_s")),
-    )
+    with renamed(_INTERLOCK_KEYS):
+        return InterlockLimits(
+            stroke_m=float(sc.get("interlock.stroke_mm")) * 1e-3,
+            force_N=float(sc.get("interlock.force_kN")) * 1e3,
+            velocity_m_s=float(sc.get("interlock.velocity_m_s")),
+        )
