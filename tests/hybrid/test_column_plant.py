@@ -32,10 +32,10 @@ def test_handle_load_cell_is_the_rig_force_readout_and_the_column_stiffness():
     x = np.array([rig.read("act1.disp_m"), rig.read("act2.disp_m")])
     for j, (name, f_applied) in enumerate((("act1", 3.0e3), ("act2", 1.5e3))):
         h = rig.actuator_handle(name)
-        f_lc = h["load_cell"](d)
+        f_lc = h.load_cell(d)
         assert f_lc == pytest.approx(rig.read(f"{name}.force_N"), rel=1e-12)
         assert f_lc == pytest.approx(f_applied, rel=2e-3)  # rod in equilibrium: cell = motor
-        linear = h["load_cell_mass_kg"] * d.qacc[h["dof"]] + h["wq"] @ d.qpos + h["wv"] @ d.qvel
+        linear = h.load_cell_mass_kg * d.qacc[h.dof] + h.wq @ d.qpos + h.wv @ d.qvel
         assert linear == pytest.approx(f_lc, rel=0.01)  # small-rotation linearisation
         assert (K @ x)[j] == pytest.approx(f_lc, rel=0.03)  # 702 / 693 N/mm storeys
     # past first yield the linear column over-predicts; the load cell still reads the force
@@ -43,7 +43,7 @@ def test_handle_load_cell_is_the_rig_force_readout_and_the_column_stiffness():
     _push(rig, 6.0e3, 3.0e3)
     assert rig.read("max_plastic_rotation_rad") > 0.0
     x = np.array([rig.read("act1.disp_m"), rig.read("act2.disp_m")])
-    assert rig.actuator_handle("act1")["load_cell"](rig.data) == pytest.approx(6.0e3, rel=2e-3)
+    assert rig.actuator_handle("act1").load_cell(rig.data) == pytest.approx(6.0e3, rel=2e-3)
     assert (K @ x)[0] > 1.05 * 6.0e3
 
 

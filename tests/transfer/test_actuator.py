@@ -63,18 +63,18 @@ def _free_decay_hz(added_kg: float) -> float:
     """Oil-column free vibration of the MuJoCo piston body with the valve at null."""
     rig = CarriageRig(spring_test(None), meshes=False)
     h = rig.actuator_handle("act1")
-    rig.model.body_mass[rig.model.dof_bodyid[h["dof"]]] += added_kg
-    rig.model.dof_frictionloss[h["dof"]] = 0.0
+    rig.model.body_mass[rig.model.dof_bodyid[h.dof]] += added_kg
+    rig.model.dof_frictionloss[h.dof] = 0.0
     p = ActuatorParams(seal_coulomb_N=0.0, seal_static_N=0.0, seal_viscous_N_s_m=0.0)
     hyd = HydraulicActuator(p, rig.model.opt.timestep)
     hyd.reset(0.0)
-    rig.data.qvel[h["dof"]] = 0.01
+    rig.data.qvel[h.dof] = 0.01
     n = 4000
     x = np.zeros(n)
     for i in range(n):
-        rig.data.ctrl[h["ctrl"]] = hyd.step(0.0, rig.data.qpos[h["qpos"]], rig.data.qvel[h["dof"]])
+        rig.data.ctrl[h.ctrl] = hyd.step(0.0, rig.data.qpos[h.qpos], rig.data.qvel[h.dof])
         mujoco.mj_step(rig.model, rig.data)
-        x[i] = rig.data.qpos[h["qpos"]]
+        x[i] = rig.data.qpos[h.qpos]
     t = np.arange(n) * rig.model.opt.timestep
     f, a = amplitude_spectrum(t, x - x.mean())
     return float(f[np.argmax(a[1:]) + 1])

@@ -36,6 +36,7 @@ import mujoco
 import numpy as np
 
 from vlab.core import InterfaceState, ScenarioError
+from vlab.core.protocols import ActuatorHandle
 from vlab.rigs.builder import build_carriage_mjcf
 from vlab.rigs.params import LOAD_CELL_REACTING_MASS_KG, CarriageRigConfig
 
@@ -251,11 +252,11 @@ class CarriageRig:
         :meth:`actuator_handle`.
         """
         handles = [self.actuator_handle(n) for n in names]
-        K = np.array([[h["wq"][g["qpos"]] for g in handles] for h in handles], dtype=float)
-        C = np.array([[h["wv"][g["dof"]] for g in handles] for h in handles], dtype=float)
+        K = np.array([[h.wq[g.qpos] for g in handles] for h in handles], dtype=float)
+        C = np.array([[h.wv[g.dof] for g in handles] for h in handles], dtype=float)
         return K, C
 
-    def actuator_handle(self, name: str) -> dict:
+    def actuator_handle(self, name: str) -> ActuatorHandle:
         """Resolved addresses of one interface for a compiled hot loop.
 
         The transfer layer calls this once, then reads and writes MuJoCo
@@ -263,12 +264,13 @@ class CarriageRig:
 
         Returns
         -------
-        dict
+        ActuatorHandle
             ``qpos`` and ``dof`` addresses of the piston-rod joint, ``ctrl``
             index of its force actuator, ``load_cell_mass_kg`` (reacting
             mass), and ``wq``/``wv`` (ndarrays, length nq/nv) such that the
             load-cell force (N, positive pushing the specimen along +x) is
-            ``m_lc * qacc[dof] + wq @ qpos + wv @ qvel``.
+            ``m_lc * qacc[dof] + wq @ qpos + wv @ qvel`` (exact here: the
+            springs on the rod are linear; ``load_cell`` is ``None``).
         """
         self._check_interface(name)
         node = f"{name}_x"
@@ -283,8 +285,8 @@ class CarriageRig:
                 wq[q] += coef_rod * k * cf
                 wv[dv] += coef_rod * c * cf
         m_lc = LOAD_CELL_REACTING_MASS_KG if self.config.ends[int(name[-1]) - 1].load_cell else 0.0
-        return {"qpos": qa, "dof": da, "ctrl": self._ctrl[name], "load_cell_mass_kg": m_lc,
-                "wq": wq, "wv": wv}
+        return ActuatorHandle(qpos=qa, dof=da, ctrl=self._ctrl[name], load_cell_mass_kg=m_lc,
+                              wq=wq, wv=wv)
 
     def prescribe(self, name: str, disp_m: float, vel_m_s: float = 0.0,
                   acc_m_s2: float = 0.0) -> None:

@@ -47,6 +47,7 @@ import mujoco
 import numpy as np
 
 from vlab.core import ScenarioError
+from vlab.core.protocols import ActuatorHandle
 
 __all__ = ["ColumnRigConfig", "ColumnRig"]
 
@@ -329,6 +330,7 @@ class ColumnRig:
         self._servo = {a: m.actuator(f"{a}_servo").id for a in self.interface_names}
         self._joint = {a: m.joint(f"{a}_x") for a in self.interface_names}
         self._load_cells = {a: self._make_load_cell(a) for a in self.interface_names}
+        self._moving: dict[str, tuple[float, float, float, float]] = {}
         self._kp = 2e8
         self._kv = 2 * math.sqrt(self._kp * self.config.beam_mass_kg)
         mujoco.mj_forward(m, self.data)
@@ -358,7 +360,7 @@ class ColumnRig:
 
         return load_cell
 
-    def actuator_handle(self, name: str) -> dict:
+    def actuator_handle(self, name: str) -> ActuatorHandle:
         """Resolved addresses of one actuator for the transfer layer's hot loop.
 
         Same contract as :meth:`vlab.rigs.carriage.CarriageRig.actuator_handle`,
@@ -366,7 +368,7 @@ class ColumnRig:
 
         Returns
         -------
-        dict
+        ActuatorHandle
             ``qpos``/``dof`` addresses of the piston-rod slide joint, ``ctrl``
             index of its force motor, ``load_cell_mass_kg`` (0: the cell's
             reacting mass is lumped into the beam), ``wq``/``wv`` (length
@@ -390,9 +392,11 @@ class ColumnRig:
         d.qpos[:], d.qvel[:] = q_save, v_save
         mujoco.mj_forward(m, d)
         # F = -(k (L - L0) + c Ldot), L - L0 ~ J q (hinge and slide joints: nq = nv)
-        return {"qpos": int(j.qposadr[0]), "dof": int(j.dofadr[0]), "ctrl": self._motor[name],
-                "load_cell_mass_kg": 0.0, "wq": -cfg.load_cell_stiffness_N_m * J,
-                "wv": -cfg.load_cell_damping_N_s_m * J, "load_cell": self._load_cells[name]}
+        return ActuatorHandle(qpos=int(j.qposadr[0]), dof=int(j.dofadr[0]),
+                              ctrl=self._motor[name], load_cell_mass_kg=0.0,
+                              wq=-cfg.load_cell_stiffness_N_m * J,
+                              wv=-cfg.load_cell_damping_N_s_m * J,
+                              load_cell=self._load_cells[name])
 
     def interface_stiffness(self, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
         """Linear stiffness (N/m) and damping (N s/m) of the specimen at the beams.
@@ -435,18 +439,47 @@ class ColumnRig:
         self._check(name)
         self.data.ctrl[self._motor[name]] = force_N
 
-    def prescribe(self, name: str, disp_m: float, vel_m_s: float = 0.0) -> None:
-        """Drive a beam to ``disp_m`` (m) through a stiff position servo (2e8 N/m).
+    def prescribe(self, name: str, disp_m: float, vel_m_s: float = 0.0,
+                  acc_m_s2: float = 0.0) -> None:
+        """Drive a beam along a set point through a stiff position servo (2e8 N/m).
 
-        ``vel_m_s`` (m/s), when given, is fed forward (the set point leads by
+        Same kinematics as :meth:`vlab.rigs.carriage.CarriageRig.prescribe`:
+        from now on the set point is ``x(t) = x0 + v0 dt + a0 dt^2 / 2`` with
+        velocity ``v(t) = v0 + a0 dt`` (``dt`` from the time of this call);
+        the velocity is fed forward (the servo's set point leads by
         :attr:`servo_lead_s` times it), so the beam follows a moving target
-        without the servo's velocity lag.
+        without the servo's velocity lag.  Unlike the carriage's rod, the beam
+        follows through the servo, not exactly: its tracking error is about
+        ``m a / kp`` (0.7 um for a 14 kg beam at 10 m/s^2).
+
+        Parameters
+        ----------
+        name : str
+            Interface point (``"act1"``, ``"act2"``).
+        disp_m, vel_m_s, acc_m_s2 : float
+            Displacement (m), velocity (m/s) and acceleration (m/s^2) now.
         """
         self._check(name)
+        for key, val in (("disp_m", disp_m), ("vel_m_s", vel_m_s), ("acc_m_s2", acc_m_s2)):
+            if not math.isfinite(val):
+                raise ScenarioError(f"prescribe.{key}", val, "must be finite")
         i = self._servo[name]
         self.model.actuator_gainprm[i, 0] = self._kp
         self.model.actuator_biasprm[i, 1:3] = (-self._kp, -self._kv)
         self.data.ctrl[i] = disp_m + self.servo_lead_s * vel_m_s if vel_m_s else disp_m
+        if vel_m_s or acc_m_s2:  # a moving set point: updated every physics step
+            self._moving[name] = (self.time_s, float(disp_m), float(vel_m_s), float(acc_m_s2))
+        else:
+            self._moving.pop(name, None)
+
+    def _impose(self) -> None:
+        """Set points of the moving prescriptions at the current time."""
+        lead, d = self.servo_lead_s, self.data
+        for a, (t0, x0, v0, a0) in self._moving.items():
+            dt = d.time - t0
+            v = v0 + a0 * dt
+            x = x0 + v0 * dt + 0.5 * a0 * dt * dt
+            d.ctrl[self._servo[a]] = x + lead * v if v else x
 
     @property
     def servo_lead_s(self) -> float:
@@ -456,14 +489,20 @@ class ColumnRig:
     def release(self, name: str) -> None:
         """Switch the servo of ``name`` off (force control only)."""
         self._check(name)
+        self._moving.pop(name, None)
         i = self._servo[name]
         self.model.actuator_gainprm[i, 0] = 0.0
         self.model.actuator_biasprm[i, 1:3] = 0.0
         self.data.ctrl[i] = 0.0
 
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` physics steps."""
-        mujoco.mj_step(self.model, self.data, nstep=int(n))
+        """Advance ``n`` physics steps (moving set points updated before each)."""
+        if not self._moving:
+            mujoco.mj_step(self.model, self.data, nstep=int(n))
+            return
+        for _ in range(int(n)):
+            self._impose()
+            mujoco.mj_step(self.model, self.data)
 
     def read(self, name: str) -> float:
         """One named readout, SI units (see class docstring)."""

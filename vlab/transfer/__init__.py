@@ -1,5 +1,6 @@
 """The transfer system: plants behind one protocol (command, advance, measure)."""
 
 from vlab.transfer.plants import IdealPlant, LinearPhysicalSubstructure, NoPlant, physical_chain
+from vlab.transfer.registry import PLANTS
 
-__all__ = ["IdealPlant", "LinearPhysicalSubstructure", "NoPlant", "physical_chain"]
+__all__ = ["PLANTS", "IdealPlant", "LinearPhysicalSubstructure", "NoPlant", "physical_chain"]

@@ -221,13 +221,18 @@ class CommandChain:
 class Transducer:
     """Noisy quantised reading of a transducer (seeded, pre-drawn noise)."""
 
-    __slots__ = ("fs", "bits", "sigma", "_noise", "_k", "_rng")
+    __slots__ = ("fs", "bits", "sigma", "_noise", "_k", "_rng", "_seed")
 
     def __init__(self, full_scale: float, bits: int, noise_rms: float, seed: int) -> None:
         self.fs = float(full_scale)
         self.bits = int(bits)
         self.sigma = float(noise_rms)
-        self._rng = np.random.default_rng(seed)
+        self._seed = seed
+        self.reset()
+
+    def reset(self) -> None:
+        """Rewind the noise generator: the next readings repeat those after construction."""
+        self._rng = np.random.default_rng(self._seed)
         self._noise: list[float] = []
         self._k = 0
 

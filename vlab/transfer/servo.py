@@ -23,8 +23,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from vlab.core.clocks import steps_per_period
 from vlab.core.errors import ScenarioError, TestAborted
+from vlab.core.protocols import ActuatorHandle
 from vlab.core.types import InterfaceState
+from vlab.rigs.params import ACTUATOR_STROKE_M
 from vlab.transfer.actuator import ActuatorParams, HydraulicActuator
 from vlab.transfer.controller import CommandChain, ControllerParams, PIDLController, Transducer
 
@@ -40,14 +43,15 @@ class InterlockLimits:
     Attributes
     ----------
     stroke_m : float
-        Piston displacement limit (default: the +/-75 mm stroke).
+        Piston displacement limit (default: the +/-75 mm stroke,
+        :data:`~vlab.rigs.params.ACTUATOR_STROKE_M`).
     force_N : float
         Load-cell force limit (12.5 kN, just below the 13 kN stall).
     velocity_m_s : float
         Piston velocity limit (the 1.67 m/s manufacturer maximum).
     """
 
-    stroke_m: float = 0.075
+    stroke_m: float = ACTUATOR_STROKE_M
     force_N: float = 12.5e3
     velocity_m_s: float = 1.67
 
@@ -58,8 +62,33 @@ class InterlockLimits:
                 raise ScenarioError(f"interlock.{k}", v, "must be > 0")
 
 
+def _pick(obj, name: str, default):
+    """Per-actuator parameters: ``obj[name]`` of a dict, else ``obj`` shared, else ``default``."""
+    if isinstance(obj, dict):
+        return obj.get(name, default)
+    return obj if obj is not None else default
+
+
+def _transducers(cp: ControllerParams, seed: int, k: int) -> tuple[Transducer, ...]:
+    """The acquisition of actuator ``k``: 8800 LVDT and load cell, DSP LVDT and load cell ADCs.
+
+    16-bit quantised, noisy (section 3.1.3); each has its own seeded noise
+    stream ``seed * 1000 + 4 k + i`` so that runs are reproducible.
+    """
+    base = seed * 1000 + 4 * k
+    disp = (cp.disp_full_scale_m, cp.bits, cp.lvdt_noise_m)
+    force = (cp.force_full_scale_N, cp.bits, cp.load_cell_noise_N)
+    return (Transducer(*disp, base), Transducer(*force, base + 1),
+            Transducer(*disp, base + 2), Transducer(*force, base + 3))
+
+
 class _Channel:
-    """One actuator with its controller, command chain and transducers."""
+    """One actuator: the control chain (hydraulics, PIDL, command chain) and its transducers.
+
+    The hot loop reads the flat attributes: ``qa``/``da``/``ci`` (rig
+    addresses), ``lvdt``/``lc`` (the 8800's feedback transducers),
+    ``dsp_adc``/``dsp_force_adc`` (the DSP's acquisition).
+    """
 
     __slots__ = (
         "name", "qa", "da", "ci", "mlc", "wq", "wv", "hyd", "ctrl", "chain", "lvdt", "lc",
@@ -67,34 +96,49 @@ class _Channel:
         "lc_fn",
     )
 
-    def __init__(self, name, handle, hyd, ctrl, chain, lvdt, lc, dsp_adc, dsp_force, drive, mode):
+    def __init__(self, name: str, handle: ActuatorHandle, hyd: HydraulicActuator,
+                 ctrl: PIDLController, chain: CommandChain, sensors: tuple[Transducer, ...],
+                 drive: Drive | None, mode: str) -> None:
         self.name = name
-        self.qa, self.da, self.ci = handle["qpos"], handle["dof"], handle["ctrl"]
-        self.mlc = handle["load_cell_mass_kg"]
+        self.qa, self.da, self.ci = handle.qpos, handle.dof, handle.ctrl
+        self.mlc = handle.load_cell_mass_kg
         # optional exact load cell ``f(data) -> N`` for rigs whose force is not
         # linear in qpos (the column rig); None: the wq/wv linear form below
-        self.lc_fn = handle.get("load_cell")
-        nz_q = np.flatnonzero(handle["wq"])
-        nz_v = np.flatnonzero(handle["wv"])
-        self.wq = [(int(i), float(handle["wq"][i])) for i in nz_q]
-        self.wv = [(int(i), float(handle["wv"][i])) for i in nz_v]
+        self.lc_fn = handle.load_cell
+        self.wq = [(int(i), float(handle.wq[i])) for i in np.flatnonzero(handle.wq)]
+        self.wv = [(int(i), float(handle.wv[i])) for i in np.flatnonzero(handle.wv)]
         self.hyd, self.ctrl, self.chain = hyd, ctrl, chain
-        self.lvdt, self.lc, self.dsp_adc, self.dsp_force_adc = lvdt, lc, dsp_adc, dsp_force
+        self.lvdt, self.lc, self.dsp_adc, self.dsp_force_adc = sensors
         self.cmd = 0.0
         self.u = 0.0
         self.f_lc = 0.0  # load-cell force at the end of the last sub-step (N)
         self.drive = drive
         self.force_mode = mode == "force"
 
+    def reset(self) -> None:
+        """Hydraulics, controller and command chain at rest; transducer noise rewound."""
+        self.hyd.reset(0.0)
+        self.ctrl.reset()
+        self.chain.reset(0.0)
+        for t in (self.lvdt, self.lc, self.dsp_adc, self.dsp_force_adc):
+            t.reset()
+        self.cmd = 0.0
+        self.u = 0.0
+
 
 class ServoHydraulicPlant:
     """Hydraulic actuators on a MuJoCo rig, behind the plant protocol.
 
+    Built in OpenFresco's order: the *setup* maps the interface DOFs to rig
+    actuators (:meth:`_setup`), the *control* clocks are checked
+    (:meth:`_clocks`), then each actuator gets its control chain and its
+    acquisition (:meth:`_channel`).
+
     Parameters
     ----------
-    rig : CarriageRig
-        The physical substructure (any object with ``model``, ``data``,
-        ``interface_names``, ``actuator_handle(name)``, ``reset()``).
+    rig : Rig
+        The physical substructure (:class:`~vlab.core.protocols.Rig`, with
+        ``interface_names``): a carriage or the column rig.
     interface : sequence of str
         Rig actuators driven by the hybrid executive (in the order of the
         numerical interface DOFs), e.g. ``("act1",)``.
@@ -103,7 +147,7 @@ class ServoHydraulicPlant:
         (the excitation actuator on the physical side, section 6.5, or the
         opposing actuator of section 4.4.9).
     sub_step_s : float
-        DSP sub-step t (s); a whole multiple of the controller period.
+        DSP sub-step t (s); a whole multiple of the physics step.
     actuator, controller : ActuatorParams, ControllerParams or dict of them
         Shared, or per actuator name.
     limits : InterlockLimits
@@ -119,7 +163,8 @@ class ServoHydraulicPlant:
     the force on the numerical substructure ``-force_scale * F_lc`` (the
     load cell reads the force pushing the specimen along +x), both 16-bit
     quantised and noisy; velocity and acceleration are the rig's true
-    values.
+    values.  ``reset()`` rewinds the noise too: a second run is
+    bit-identical to the first.
     """
 
     def __init__(
@@ -137,76 +182,71 @@ class ServoHydraulicPlant:
     ) -> None:
         self.rig = rig
         self.model, self.data = rig.model, rig.data
-        self.interface = tuple(interface)
         drives = dict(drives or {})
-        known = tuple(rig.interface_names)
-        for name in (*self.interface, *drives):
-            if name not in known:
-                raise ScenarioError("plant.actuator", name, f"rig actuators are {list(known)}")
-        if set(self.interface) & set(drives):
-            raise ScenarioError("plant.drives", sorted(drives), "an actuator cannot be both")
+        names = self._setup(interface, drives)
         self.limits = limits or InterlockLimits()
         self.force_scale = float(force_scale)
-        dt = float(self.model.opt.timestep)
-        self.dt = dt
-
-        def pick(obj, name, default):
-            if isinstance(obj, dict):
-                return obj.get(name, default)
-            return obj if obj is not None else default
-
-        names = (*self.interface, *drives)
-        cparams = [pick(controller, n, ControllerParams()) for n in names]
-        period = cparams[0].period_s
-        if any(abs(c.period_s - period) > 1e-15 for c in cparams):
-            raise ScenarioError("controller.period_s", period, "all channels share one clock")
-        # one integer clock: physics steps.  The controller ticks every
-        # ``period / dt`` of them, the DSP sub-step lasts ``sub_step / dt``; the
-        # two clocks need not be multiples of each other (a 0.5 ms DSP step
-        # against the 0.2 ms 8800 loop runs 2 or 3 control periods per sub-step).
-        phys = period / dt
-        if abs(phys - round(phys)) > 1e-9 or round(phys) < 1:
-            raise ScenarioError(
-                "rig.timestep_ms", dt * 1e3,
-                f"must divide the {period * 1e3:g} ms controller period",
-            )
-        per_sub = sub_step_s / dt
-        if abs(per_sub - round(per_sub)) > 1e-9 or round(per_sub) < 1:
-            raise ScenarioError(
-                "sub_step_ms",
-                sub_step_s * 1e3,
-                f"must be a whole multiple of the {dt * 1e3:g} ms physics step",
-            )
-        self.sub_step_s = float(sub_step_s)
-        self._phys = int(round(phys))  # physics steps per control period
-        self._per_sub = int(round(per_sub))  # physics steps per DSP sub-step
-        self._j = 0  # physics steps since reset
-        self.channels: list[_Channel] = []
-        for k, (name, cp) in enumerate(zip(names, cparams, strict=True)):
-            ap = pick(actuator, name, ActuatorParams())
-            h = rig.actuator_handle(name)
-            ch = _Channel(
-                name,
-                h,
-                HydraulicActuator(ap, dt),
-                PIDLController(cp),
-                CommandChain(cp),
-                Transducer(cp.disp_full_scale_m, cp.bits, cp.lvdt_noise_m, seed * 1000 + 4 * k),
-                Transducer(cp.force_full_scale_N, cp.bits, cp.load_cell_noise_N,
-                           seed * 1000 + 4 * k + 1),
-                Transducer(cp.disp_full_scale_m, cp.bits, cp.lvdt_noise_m, seed * 1000 + 4 * k + 2),
-                Transducer(cp.force_full_scale_N, cp.bits, cp.load_cell_noise_N,
-                           seed * 1000 + 4 * k + 3),
-                drives.get(name),
-                cp.mode,
-            )
-            self.model.dof_frictionloss[ch.da] = ap.seal_coulomb_N
-            self.channels.append(ch)
+        self.dt = float(self.model.opt.timestep)
+        cparams = [_pick(controller, n, ControllerParams()) for n in names]
+        self._clocks(cparams, sub_step_s)
+        self.channels: list[_Channel] = [
+            self._channel(k, name, cp, _pick(actuator, name, ActuatorParams()),
+                          drives.get(name), seed)
+            for k, (name, cp) in enumerate(zip(names, cparams, strict=True))]
         self._n_if = len(self.interface)
         self._iface = self.channels[: self._n_if]
         self._disp = np.zeros(self._n_if)
         self._force = np.zeros(self._n_if)
         self.tripped: str | None = None
+
+    # ------------------------------------------------------------- construction
+    def _setup(self, interface: Sequence[str], drives: dict[str, Drive]) -> tuple[str, ...]:
+        """Interface DOFs -> rig actuators (OpenFresco's setup); the driven names, interface first.
+
+        Raises
+        ------
+        ScenarioError
+            ``plant.actuator``: not a rig actuator; ``plant.drives``: an
+            actuator both on the interface and driven.
+        """
+        self.interface = tuple(interface)
+        known = tuple(self.rig.interface_names)
+        for name in (*self.interface, *drives):
+            if name not in known:
+                raise ScenarioError("plant.actuator", name, f"rig actuators are {list(known)}")
+        if set(self.interface) & set(drives):
+            raise ScenarioError("plant.drives", sorted(drives), "an actuator cannot be both")
+        return (*self.interface, *drives)
+
+    def _clocks(self, cparams: Sequence[ControllerParams], sub_step_s: float) -> None:
+        """One integer clock, physics steps (section 3.1.3: the 8800 loop and the DSP).
+
+        The controller ticks every ``period / dt`` of them, the DSP sub-step
+        lasts ``sub_step / dt``; the two need not be multiples of each other
+        (a 0.5 ms DSP step against the 0.2 ms 8800 loop runs 2 or 3 control
+        periods per sub-step).
+        """
+        period = cparams[0].period_s
+        if any(abs(c.period_s - period) > 1e-15 for c in cparams):
+            raise ScenarioError("controller.period_s", period, "all channels share one clock")
+        dt = self.dt
+        self._phys = steps_per_period(  # physics steps per control period
+            period, dt, key="rig.timestep_ms", value=dt * 1e3,
+            reason=f"must divide the {period * 1e3:g} ms controller period")
+        self._per_sub = steps_per_period(  # physics steps per DSP sub-step
+            sub_step_s, dt, key="sub_step_ms", value=sub_step_s * 1e3,
+            reason=f"must be a whole multiple of the {dt * 1e3:g} ms physics step")
+        self.sub_step_s = float(sub_step_s)
+        self._j = 0  # physics steps since reset
+
+    def _channel(self, k: int, name: str, cp: ControllerParams, ap: ActuatorParams,
+                 drive: Drive | None, seed: int) -> _Channel:
+        """Actuator ``k``: its rig handle, control chain (chapter 4) and acquisition."""
+        handle = self.rig.actuator_handle(name)
+        ch = _Channel(name, handle, HydraulicActuator(ap, self.dt), PIDLController(cp),
+                      CommandChain(cp), _transducers(cp, seed, k), drive, cp.mode)
+        self.model.dof_frictionloss[ch.da] = ap.seal_coulomb_N
+        return ch
 
     # ------------------------------------------------------------- protocol
     @property
@@ -232,15 +272,11 @@ class ServoHydraulicPlant:
         return f
 
     def reset(self, d0: np.ndarray | None = None) -> None:
-        """Rig at rest, actuators holding their initial position, controllers reset."""
+        """Rig at rest, actuators holding their start position, controllers reset, noise rewound."""
         self.rig.reset()
         mujoco.mj_forward(self.model, self.data)
         for ch in self.channels:
-            ch.hyd.reset(0.0)
-            ch.ctrl.reset()
-            ch.chain.reset(0.0)
-            ch.cmd = 0.0
-            ch.u = 0.0
+            ch.reset()
             ch.f_lc = self._load_cell(ch)
         if d0 is not None and np.any(np.asarray(d0) != 0):
             raise ScenarioError("plant.d0", list(np.asarray(d0)), "tests start from rest (zero)")

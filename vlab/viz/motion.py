@@ -149,14 +149,14 @@ def replay_rig(rig, data: dict[str, np.ndarray], actuator_names: list[str], *,
     rods: list[tuple[int, int, np.ndarray]] = []
     for j, name in enumerate(actuator_names):
         h = rig.actuator_handle(name)
-        rods.append((h["qpos"], h["dof"], np.concatenate([[0.0], d_act[:, j]])))
+        rods.append((h.qpos, h.dof, np.concatenate([[0.0], d_act[:, j]])))
     for name in rig.interface_names:
         if name in actuator_names:
             continue
         fn = (drives or {}).get(name)
         x = np.array([fn(float(s)) for s in grid[::q]]) if fn else np.zeros(grid[::q].size)
         h = rig.actuator_handle(name)
-        rods.append((h["qpos"], h["dof"], np.repeat(x, q)[: grid.size]))
+        rods.append((h.qpos, h.dof, np.repeat(x, q)[: grid.size]))
     grid = grid[::q]
     qa = np.array([r[0] for r in rods])
     da = np.array([r[1] for r in rods])
