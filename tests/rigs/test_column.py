@@ -80,3 +80,24 @@ def test_column_config_validation_and_names(rig):
         rig.apply_actuator_force("act3", 1.0)
     with pytest.raises(ScenarioError):
         rig.read("act1.velocity")
+
+
+def test_prescribe_has_the_carriage_kinematics_through_the_beam_servo():
+    """``prescribe(a, x0, v0, a0)``: set point x0 + v0 t + a0 t^2 / 2, as on the carriage rig.
+
+    The beams follow through the 2e8 N/m servo, so within the servo's error
+    (the column's 1.4 kN/mm against 2e8 N/m: ~0.7 %), not exactly.
+    """
+    rig = ColumnRig()
+    rig.prescribe("act1", 1e-4, 0.0, 2.0)
+    rig.prescribe("act2", 0.0, 0.01)
+    rig.step(400)
+    T = rig.time_s
+    assert T == pytest.approx(0.04, rel=1e-9)
+    assert rig.read("act1.disp_m") == pytest.approx(1e-4 + T * T, rel=0.02)
+    assert rig.read("act2.disp_m") == pytest.approx(0.01 * T, rel=0.02)
+    rig.release("act1")
+    rig.reset()
+    assert rig.read("act1.disp_m") == 0.0
+    with pytest.raises(ScenarioError, match="prescribe.acc_m_s2"):
+        rig.prescribe("act1", 0.0, 0.0, float("nan"))

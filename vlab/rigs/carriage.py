@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
@@ -242,7 +242,7 @@ class CarriageRig:
         self._check_interface(name)
         self.data.ctrl[self._ctrl[name]] = force_N
 
-    def interface_stiffness(self, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    def interface_stiffness(self, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
         """Direct stiffness (N/m) and damping (N s/m) the interface actuators see.
 
         ``K[i, j]`` is the load-cell force of actuator ``i`` per metre of

@@ -41,6 +41,7 @@ horizontally, so gravity is out of the bending plane and is switched off):
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -398,7 +399,7 @@ class ColumnRig:
                               wv=-cfg.load_cell_damping_N_s_m * J,
                               load_cell=self._load_cells[name])
 
-    def interface_stiffness(self, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    def interface_stiffness(self, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
         """Linear stiffness (N/m) and damping (N s/m) of the specimen at the beams.
 
         The column over the two storeys with the beam rotations held
