@@ -36,6 +36,7 @@ from vlab.scenarios.loader import Scenario
 from vlab.scenarios.mujoco_plant import build_mujoco_plant
 from vlab.scenarios.schema import PLANTS
 from vlab.transfer.plants import IdealPlant, LinearPhysicalSubstructure, NoPlant, physical_chain
+from vlab.transfer.registry import PLANTS as TRANSFER_PLANTS
 
 __all__ = [
     "PLANTS",
@@ -123,11 +124,8 @@ def _clocks(sc: Scenario) -> tuple[Clocks, float]:
 
 
 def _plant_name(sc: Scenario) -> str:
-    """``plant``: one of :data:`PLANTS` (the plant registry replaces the tuple)."""
-    name = sc.require("plant")
-    if name not in PLANTS:
-        raise ScenarioError("plant", name, f"unknown plant; choose one of {list(PLANTS)}")
-    return name
+    """``plant``: an entry of the plant registry (:data:`vlab.transfer.registry.PLANTS`)."""
+    return TRANSFER_PLANTS.entry(sc.require("plant")).name
 
 
 def _entry(registry, sc: Scenario, ok: Callable[[Entry], bool], reason: str) -> Entry:

@@ -40,6 +40,7 @@ from typing import Any
 
 from vlab.core.params import ParamInfo, param, param_info
 from vlab.core.registry import REGISTRIES, Registry
+from vlab.transfer.registry import PLANTS as TRANSFER_PLANTS
 
 __all__ = [
     "DEFAULTS",
@@ -61,8 +62,7 @@ __all__ = [
     "markdown_table",
 ]
 
-#: modules whose import fills :data:`REGISTRIES` (a registry in another module is
-#: added here when it lands; rigs and twins import MuJoCo, so they are not yet)
+#: modules whose import fills the registries below
 _COMPONENT_MODULES = (
     "vlab.numerical.builders",
     "vlab.numerical.buildings",
@@ -70,11 +70,16 @@ _COMPONENT_MODULES = (
     "vlab.hybrid.excitation",
     "vlab.hybrid.executive",
     "vlab.compensation",
-    "vlab.transfer.plants",
+    "vlab.transfer.registry",
 )
 
-#: plants of ``plant`` (a tuple until the plant registry exists)
-PLANTS = ("mujoco", "ideal", "none")
+#: roles of the registries the schema is generated from -- an explicit list, so the
+#: schema does not depend on what else happens to be imported (the rig and twin
+#: registries import MuJoCo: their keys come from the legacy sources below)
+_SCHEMA_ROLES = ("numerical model", "excitation", "plant")
+
+#: plants of ``plant`` (:data:`vlab.transfer.registry.PLANTS`)
+PLANTS = tuple(TRANSFER_PLANTS.names())
 
 _POSITIVE = {"lo": 0.0, "lo_open": True}
 
@@ -438,7 +443,7 @@ def _selector_choices(keys: dict[str, Key]) -> None:
     """Give every selector key the names of the registries it selects (else legacy names)."""
     names: dict[str, list[str]] = {}
     roles: dict[str, str] = {}
-    for reg in REGISTRIES.values():  # two registries may share a key (estimators, outer loops)
+    for reg in _registries():  # two registries may share a key (estimators, outer loops)
         chosen = names.setdefault(reg.key, [])
         chosen += [n for n in reg.names() if n not in chosen]
         roles.setdefault(reg.key, reg.role)
@@ -450,12 +455,17 @@ def _selector_choices(keys: dict[str, Key]) -> None:
             keys[key] = Key(key, info, f"registry {roles[key]}", choices=tuple(choices))
 
 
-def _build() -> dict[str, Key]:
-    """Every key: registries first, then the scenario sections, then the legacy sources."""
+def _registries() -> list[Registry]:
+    """The registries of :data:`_SCHEMA_ROLES` (their modules imported)."""
     for module in _COMPONENT_MODULES:
         importlib.import_module(module)
+    return [REGISTRIES[role] for role in _SCHEMA_ROLES]
+
+
+def _build() -> dict[str, Key]:
+    """Every key: registries first, then the scenario sections, then the legacy sources."""
     keys: dict[str, Key] = {}
-    for reg in REGISTRIES.values():
+    for reg in _registries():
         _merge(_from_registry(reg), keys)
     for prefix, cls in _SECTIONS:
         _merge(_from_dataclass(prefix, cls, cls.__name__), keys)
