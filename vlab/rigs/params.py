@@ -29,7 +29,6 @@ __all__ = [
     "SPRING_DAMPING_N_S_M",
     "BEARING_FRICTION_N",
     "BEARING_DAMPING_N_S_M",
-    "ACTUATOR_STROKE_M",
     "ACTUATOR_RATING_N",
     "CarriageSpec",
     "SpringSpec",
@@ -59,9 +58,6 @@ SPRING_DAMPING_N_S_M = 10.0
 BEARING_FRICTION_N = 20.0
 #: Bearing viscous damping per carriage -- ASSUMED (Figure 3.9 values not in the text).
 BEARING_DAMPING_N_S_M = 100.0
-#: Stroke of the 10 kN actuators, +/-75 mm (section 3.1.1, Table 3.1 of the reference):
-#: the one definition (stroke interlock default, vlab.transfer.servo.InterlockLimits).
-ACTUATOR_STROKE_M = 0.075
 #: Dynamic rating of the 10 kN actuators, Table 3.1.
 ACTUATOR_RATING_N = 10.0e3
 

@@ -40,6 +40,7 @@ from typing import Any
 
 from vlab.core.params import ParamInfo, param, param_info
 from vlab.core.registry import REGISTRIES, Registry
+from vlab.transfer.actuator import STROKE_M
 from vlab.transfer.registry import PLANTS as TRANSFER_PLANTS
 
 __all__ = [
@@ -159,7 +160,7 @@ class CompensationSection:
 class SafetySection:
     """``safety.*``: the executive's abort limits."""
 
-    stroke_mm: float = param(75.0, unit="mm", doc="actuator stroke limit")
+    stroke_mm: float = param(STROKE_M * 1e3, unit="mm", doc="actuator stroke limit")
     max_displacement_m: float = param(5.0, unit="m",
                                       doc="divergence limit on numerical displacements")
 
@@ -168,7 +169,7 @@ class SafetySection:
 class InterlockSection:
     """``interlock.*``: the servo-hydraulic plant's interlocks (trip the hydraulics)."""
 
-    stroke_mm: float = param(75.0, unit="mm", doc="stroke interlock")
+    stroke_mm: float = param(STROKE_M * 1e3, unit="mm", doc="stroke interlock")
     force_kN: float = param(12.5, unit="kN", doc="load-cell force interlock")
     velocity_m_s: float = param(1.67, unit="m/s", doc="piston velocity interlock")
 

@@ -37,12 +37,17 @@ from vlab.core.errors import ScenarioError
 
 __all__ = [
     "OIL_COLUMN_MEASUREMENTS",
+    "STROKE_M",
     "ActuatorParams",
     "HydraulicActuator",
     "fit_oil_column_stiffness",
 ]
 
 BAR = 1.0e5
+
+#: Stroke of the 10 kN actuators, +/-75 mm (section 3.1.1, Table 3.1 of the reference): the
+#: one definition (piston travel, LVDT full scale, stroke interlock and abort defaults).
+STROKE_M = 0.075
 
 #: (added mass kg, natural frequency Hz) measured with the 11 kg piston + load
 #: cell, section 3.1.1 ("about 130 Hz" for no added mass is the author's estimate).
@@ -107,7 +112,7 @@ class ActuatorParams:
     stall_force_N: float = 13.0e3
     supply_pressure_Pa: float = 210.0 * BAR
     return_pressure_Pa: float = 0.0
-    stroke_m: float = 0.075
+    stroke_m: float = STROKE_M
     oil_volume_m3: float = 115.0e-6
     bulk_modulus_Pa: float | None = None
     valve_rated_flow_m3_s: float = 40.0e-3 / 60.0

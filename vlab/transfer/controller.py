@@ -24,6 +24,7 @@ import numpy as np
 
 from vlab.core.checks import check_number
 from vlab.core.errors import ScenarioError
+from vlab.transfer.actuator import STROKE_M
 
 __all__ = ["CommandChain", "ControllerParams", "PIDLController", "Transducer", "quantise"]
 
@@ -90,7 +91,7 @@ class ControllerParams:
     d_gain_s: float = 0.0
     lag_s: float = 0.0
     period_s: float = 2.0e-4
-    disp_full_scale_m: float = 0.075
+    disp_full_scale_m: float = STROKE_M
     force_full_scale_N: float = 25.0e3
     bits: int = 16
     input_filter_hz: float = 1000.0

@@ -27,8 +27,7 @@ from vlab.core.clocks import steps_per_period
 from vlab.core.errors import ScenarioError, TestAborted
 from vlab.core.protocols import ActuatorHandle
 from vlab.core.types import InterfaceState
-from vlab.rigs.params import ACTUATOR_STROKE_M
-from vlab.transfer.actuator import ActuatorParams, HydraulicActuator
+from vlab.transfer.actuator import STROKE_M, ActuatorParams, HydraulicActuator
 from vlab.transfer.controller import CommandChain, ControllerParams, PIDLController, Transducer
 
 __all__ = ["InterlockLimits", "ServoHydraulicPlant"]
@@ -44,14 +43,14 @@ class InterlockLimits:
     ----------
     stroke_m : float
         Piston displacement limit (default: the +/-75 mm stroke,
-        :data:`~vlab.rigs.params.ACTUATOR_STROKE_M`).
+        :data:`~vlab.transfer.actuator.STROKE_M`).
     force_N : float
         Load-cell force limit (12.5 kN, just below the 13 kN stall).
     velocity_m_s : float
         Piston velocity limit (the 1.67 m/s manufacturer maximum).
     """
 
-    stroke_m: float = ACTUATOR_STROKE_M
+    stroke_m: float = STROKE_M
     force_N: float = 12.5e3
     velocity_m_s: float = 1.67
 
