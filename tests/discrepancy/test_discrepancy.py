@@ -136,7 +136,7 @@ def test_lab_examples_against_their_answers(example, tmp_path):
     html = (tmp_path / "report.html").read_text()
     assert "data:image/png;base64," in html and "<script" not in html
     # the updated twin replays to the reported gap
-    from vlab.cli.discrepancy import twin_from_scenario
+    from vlab.discrepancy.twins import twin_from_scenario
     from vlab.scenarios.loader import load_scenario
 
     twin = twin_from_scenario(load_scenario(str(tmp_path / "model.toml")))

@@ -309,16 +309,34 @@ class SubstepGenerator(Protocol):
 class Twin(Protocol):
     """A digital twin of a lab rig for the discrepancy workflow (docs/discrepancy.md).
 
-    Immutable: :meth:`with_effect` returns a new twin.
+    Immutable (a frozen dataclass): :meth:`with_effect` returns a new twin and
+    leaves this one unchanged.  :meth:`replay` is deterministic and side-effect
+    free: two replays of one record are bit-identical.  Physical effects act
+    inside the replay, sensor effects (``y = g y^(t - tau) + o``) on its output
+    (:meth:`apply_sensors`), so the workflow can size a sensor effect without
+    replaying.
     """
 
     effects: Sequence[Any]
+    #: names of the record channels the replay is compared with
+    compared: Sequence[str]
+
+    @classmethod
+    def from_scenario(cls, sc: Any) -> Twin:
+        """The nominal twin of a scenario (raises ScenarioError naming the bad key)."""
 
     def with_effect(self, effect: Any) -> Twin:
-        """A copy with one more hidden effect."""
+        """A copy with one more effect."""
 
     def replay(self, measured: Any, *, timestep_s: float) -> dict[str, np.ndarray]:
-        """The twin's channels (SI) under the record's measured input."""
+        """The twin's compared channels (SI), one value per record sample, under the
+        record's measured input; ``timestep_s`` is the physics step (s)."""
+
+    def apply_sensors(self, sim: Mapping[str, np.ndarray], dt_s: float) -> dict[str, np.ndarray]:
+        """The twin's sensor effects applied to simulated channels sampled every ``dt_s``."""
 
     def vocabulary(self) -> Sequence[str]:
         """The effect names this twin can add."""
+
+    def example_effect(self, name: str) -> Any:
+        """A small effect of vocabulary entry ``name`` (for the contract checker)."""

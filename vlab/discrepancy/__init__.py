@@ -8,12 +8,15 @@ Modules: :mod:`~vlab.discrepancy.data` (CSV loading and validation),
 :mod:`~vlab.discrepancy.localise` (gap, residual maps, missing forces),
 :mod:`~vlab.discrepancy.candidates` (effect vocabulary, screening),
 :mod:`~vlab.discrepancy.workflow` (fits, selection, greedy loop),
-:mod:`~vlab.discrepancy.report` (findings.json, report.html, model.toml).
+:mod:`~vlab.discrepancy.report` (findings.json, report.html, model.toml),
+:mod:`~vlab.discrepancy.twins` (the registry of twins, :data:`TWINS`, and
+:func:`run_discrepancy`, the command below its argument parsing).
 """
 
 from vlab.discrepancy.data import Measured, load_measured
 from vlab.discrepancy.twin import Effect, Twin, replay
+from vlab.discrepancy.twins import TWINS, run_discrepancy
 from vlab.discrepancy.workflow import Result, Settings, run_workflow
 
-__all__ = ["Effect", "Measured", "Result", "Settings", "Twin", "load_measured", "replay",
-           "run_workflow"]
+__all__ = ["TWINS", "Effect", "Measured", "Result", "Settings", "Twin", "load_measured",
+           "replay", "run_discrepancy", "run_workflow"]

@@ -48,12 +48,15 @@ import numpy as np
 from scipy.optimize import least_squares, minimize_scalar
 from scipy.signal import savgol_filter
 
+from vlab.core.clocks import steps_per_period
 from vlab.core.errors import ScenarioError
 from vlab.discrepancy import localise
 from vlab.discrepancy.actuator_twin import (
     ACT_COMMAND,
     ACT_OUTPUTS,
     PHYSICAL,
+    PHYSICAL_KEYS,
+    SENSOR_KEYS,
     ActuatorTwin,
     replay_actuator,
 )
@@ -73,39 +76,10 @@ from vlab.discrepancy.workflow import (
 __all__ = ["load_actuator_record", "model_toml", "run_actuator_workflow", "run_cli",
            "twin_from_scenario", "write_actuator_outputs"]
 
-_SENSOR_KEY = {"sensor_delay": "delay_s", "sensor_gain": "gain", "sensor_offset": "offset"}
-#: Scenario keys (``discrepancy.actuator.*``) of the physical effects kept out of
-#: the plant keys; ``coulomb_friction`` is written into ``actuator.seal_*``.
-_PHYS_KEY = {"command_delay": "discrepancy.actuator.command_delay_s",
-             "command_gain": "discrepancy.actuator.command_gain",
-             "valve_saturation": "discrepancy.actuator.valve_v_max_m_s"}
-
-
 # ------------------------------------------------------------------ inputs
 def twin_from_scenario(sc) -> ActuatorTwin:
-    """The nominal :class:`ActuatorTwin` of a scenario (plant keys and sensor/effect keys)."""
-    values = {k: v for k, v in sc.values.items()
-              if k.startswith(("rig.", "actuator.", "controller.", "interlock."))}
-    values["sub_step_ms"] = float(sc.get("sub_step_ms", 0.2))
-    if values.get("rig.config") is None:
-        raise ScenarioError("rig.config", None, "the actuator twin needs a rig (e.g. sdof)")
-    effects = []
-    for key, val in sc.values.items():
-        if key.startswith("discrepancy.sensor.") and key.split(".")[2] in ACT_OUTPUTS:
-            _, _, ch, p = key.split(".")
-            name = {v: k for k, v in _SENSOR_KEY.items()}[p]
-            effects.append(Effect(name, ch, {p: float(val)}))
-    for eff, key in _PHYS_KEY.items():
-        if sc.get(key) is not None:
-            val = float(sc.get(key))
-            if eff == "valve_saturation" and not val > 0:
-                raise ScenarioError(key, val, "must be > 0 m/s")
-            if eff == "command_gain" and not 0.2 < val < 5.0:
-                raise ScenarioError(key, val, "must be in (0.2, 5) (a factor on the command)")
-            effects.append(Effect(eff, "act1", {PHYSICAL[eff][1]: val}))
-    twin = ActuatorTwin(values, effects)
-    twin.plant(timestep_s=1e-4)  # validates the plant keys, naming them
-    return twin
+    """The nominal :class:`ActuatorTwin` of a scenario (:meth:`ActuatorTwin.from_scenario`)."""
+    return ActuatorTwin.from_scenario(sc)
 
 
 def load_actuator_record(path) -> Measured:
@@ -436,11 +410,11 @@ def model_toml(twin: ActuatorTwin, scenario_values: dict, result: Result) -> str
 
     values = {k: v for k, v in scenario_values.items()
               if not (k.startswith("discrepancy.sensor.") and k.split(".")[2] in ACT_OUTPUTS)
-              and k not in _PHYS_KEY.values()}
+              and k not in PHYSICAL_KEYS.values()}
     ap = twin._params()[0]
     for e in twin.effects:
         if e.effect in SENSOR_EFFECTS:
-            p = _SENSOR_KEY[e.effect]
+            p = SENSOR_KEYS[e.effect]
             values[f"discrepancy.sensor.{e.where}.{p}"] = float(e.parameters[p])
         elif e.effect == "coulomb_friction":
             fc = e.parameters["fc_N"]
@@ -448,7 +422,7 @@ def model_toml(twin: ActuatorTwin, scenario_values: dict, result: Result) -> str
             values["actuator.seal_static_N"] = float(max(ap.seal_static_N + fc,
                                                          values["actuator.seal_coulomb_N"]))
         else:
-            values[_PHYS_KEY[e.effect]] = float(e.parameters[PHYSICAL[e.effect][1]])
+            values[PHYSICAL_KEYS[e.effect]] = float(e.parameters[PHYSICAL[e.effect][1]])
     return scenario_toml(values, scenario_values, len(result.effects), twin.effects,
                          "actuator twin")
 
@@ -465,15 +439,12 @@ def write_actuator_outputs(out_dir, meas: Measured, result: Result, scenario_val
     return findings
 
 
-def run_cli(sc, measured_path, out_dir, max_effects, log) -> dict:
-    """Entry point of ``vlab discrepancy`` for ``discrepancy.twin = "actuator"``."""
-
-    twin = twin_from_scenario(sc)
+def run_cli(sc, twin: ActuatorTwin, measured_path, out_dir, max_effects, log) -> dict:
+    """``vlab discrepancy`` for ``discrepancy.twin = "actuator"``: run, write, return findings."""
     settings = settings_from_scenario(sc, max_effects)
-    steps = 2e-4 / settings.final_timestep_s
-    if abs(steps - round(steps)) > 1e-9:
-        raise ScenarioError("discrepancy.final_timestep_ms", settings.final_timestep_s * 1e3,
-                            "must divide the 0.2 ms controller period (0.1, 0.05, ...)")
+    steps_per_period(2e-4, settings.final_timestep_s, key="discrepancy.final_timestep_ms",
+                     value=settings.final_timestep_s * 1e3,
+                     reason="must divide the 0.2 ms controller period (0.1, 0.05, ...)")
     meas = load_actuator_record(measured_path)
     result = run_actuator_workflow(meas, twin, settings, log=log)
     return write_actuator_outputs(out_dir, meas, result, sc.values)

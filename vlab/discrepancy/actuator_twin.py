@@ -46,9 +46,10 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from vlab.core.clocks import steps_per_period
 from vlab.core.errors import ScenarioError, TestAborted
 from vlab.discrepancy.data import Measured
-from vlab.discrepancy.twin import SENSOR_EFFECTS, Effect, Twin
+from vlab.discrepancy.twin import SENSOR_EFFECTS, SENSOR_PARAMETERS, Effect, Twin
 
 __all__ = [
     "ACT_COMMAND",
@@ -56,6 +57,8 @@ __all__ = [
     "ACT_OUTPUTS",
     "NOISE",
     "PHYSICAL",
+    "PHYSICAL_KEYS",
+    "SENSOR_KEYS",
     "ActuatorTwin",
     "actuator_command",
     "replay_actuator",
@@ -70,29 +73,95 @@ ACT_OUTPUTS: dict[str, str] = {"act1_disp": "m", "act1_force": "N"}
 #: Physical effects of the actuator vocabulary -> (part, parameter).
 PHYSICAL = {"command_delay": ("act1", "delay_s"), "command_gain": ("act1", "gain"),
             "coulomb_friction": ("act1", "fc_N"), "valve_saturation": ("act1", "v_max_m_s")}
+#: Sensor effect -> its parameter (the ``discrepancy.sensor.<channel>.<parameter>`` key).
+SENSOR_KEYS = {"sensor_delay": "delay_s", "sensor_gain": "gain", "sensor_offset": "offset"}
+#: Scenario keys (``discrepancy.actuator.*``) of the physical effects kept out of
+#: the plant keys; ``coulomb_friction`` is written into ``actuator.seal_*``.
+PHYSICAL_KEYS = {"command_delay": "discrepancy.actuator.command_delay_s",
+                 "command_gain": "discrepancy.actuator.command_gain",
+                 "valve_saturation": "discrepancy.actuator.valve_v_max_m_s"}
+#: A small example of each physical effect (contract checks).
+_EXAMPLES = {"command_delay": 1e-3, "command_gain": 0.97, "coulomb_friction": 50.0,
+             "valve_saturation": 0.1}
 #: Scenario prefixes that build the plant.
 _PLANT_PREFIXES = ("rig.", "actuator.", "controller.", "interlock.")
 _GAIN_KEYS = ("p_gain", "i_gain_per_s", "d_gain_s", "dp_gain")
 
 
-@dataclass
+@dataclass(frozen=True)
 class ActuatorTwin:
-    """Nominal plant keys of a scenario plus added effects.
+    """Nominal plant keys of a scenario plus added effects (immutable; satisfies
+    :class:`vlab.core.protocols.Twin`).
 
     Parameters
     ----------
     values : dict
         The scenario's plant keys (``rig.*``, ``actuator.*``, ``controller.*``,
         ``interlock.*``, ``sub_step_ms``).
-    effects : list of Effect
+    effects : sequence of Effect
+        Stored as a tuple.
     """
 
     values: dict = field(default_factory=dict)
-    effects: list = field(default_factory=list)
+    effects: tuple = ()
+    #: compared channels (the piston LVDT and the load cell)
+    compared = tuple(ACT_OUTPUTS)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "effects", tuple(self.effects))
+
+    @classmethod
+    def from_scenario(cls, sc) -> ActuatorTwin:
+        """The nominal twin of a scenario: plant keys, ``discrepancy.sensor.*`` and
+        ``discrepancy.actuator.*`` effects (validated, naming the key)."""
+        values = {k: v for k, v in sc.values.items() if k.startswith(_PLANT_PREFIXES)}
+        values["sub_step_ms"] = float(sc.get("sub_step_ms", 0.2))
+        if values.get("rig.config") is None:
+            raise ScenarioError("rig.config", None, "the actuator twin needs a rig (e.g. sdof)")
+        effects = []
+        for key, val in sc.values.items():
+            if key.startswith("discrepancy.sensor.") and key.split(".")[2] in ACT_OUTPUTS:
+                _, _, ch, p = key.split(".")
+                name = {v: k for k, v in SENSOR_KEYS.items()}[p]
+                effects.append(Effect(name, ch, {p: float(val)}))
+        for eff, key in PHYSICAL_KEYS.items():
+            if sc.get(key) is not None:
+                val = float(sc.get(key))
+                if eff == "valve_saturation" and not val > 0:
+                    raise ScenarioError(key, val, "must be > 0 m/s")
+                if eff == "command_gain" and not 0.2 < val < 5.0:
+                    raise ScenarioError(key, val, "must be in (0.2, 5) (a factor on the command)")
+                effects.append(Effect(eff, "act1", {PHYSICAL[eff][1]: val}))
+        twin = cls(values, effects)
+        twin.plant(timestep_s=1e-4)  # validates the plant keys, naming them
+        return twin
 
     def with_effect(self, eff: Effect) -> ActuatorTwin:
-        """A copy with ``eff`` added."""
+        """A copy with ``eff`` added (this one unchanged)."""
         return ActuatorTwin(dict(self.values), [*self.effects, eff])
+
+    def vocabulary(self) -> tuple[str, ...]:
+        """The effect names this twin can add (physical ones, then the sensor ones)."""
+        return (*PHYSICAL, *SENSOR_EFFECTS)
+
+    def example_effect(self, name: str) -> Effect:
+        """A small effect ``name`` (for contract checks)."""
+        if name in SENSOR_PARAMETERS:
+            key, value = SENSOR_PARAMETERS[name]
+            return Effect(name, "act1_disp", {key: value})
+        part, key = PHYSICAL[name]
+        return Effect(name, part, {key: _EXAMPLES[name]})
+
+    def replay(self, measured: Measured, *, timestep_s: float = 1e-4, stop: int | None = None,
+               sensors: bool = True) -> dict:
+        """Replay the logged command from rest (:func:`replay_actuator`).
+
+        Raises
+        ------
+        TestAborted
+            The twin trips an interlock.
+        """
+        return _replay(self, measured, stop, timestep_s=timestep_s, sensors=sensors)
 
     def replaced(self, effects: list) -> ActuatorTwin:
         """A copy with ``effects`` instead of this twin's."""
@@ -181,7 +250,7 @@ def _drive(plant, sub_s: float, n_sub: int, cmd: np.ndarray, every: int) -> dict
 
 
 def replay_actuator(twin: ActuatorTwin, meas: Measured, stop: int | None = None, *,
-                    timestep_s: float = 1e-4, sensors: bool = True) -> dict:
+                    timestep_s: float = 1e-4, sensors: bool = True) -> dict | None:
     """Replay the logged command through the twin from rest.
 
     Parameters
@@ -202,12 +271,19 @@ def replay_actuator(twin: ActuatorTwin, meas: Measured, stop: int | None = None,
         ``act1_disp`` (m) and ``act1_force`` (N) at the log samples; ``None``
         when the twin trips an interlock (a fit probing too far).
     """
+    try:
+        return _replay(twin, meas, stop, timestep_s=timestep_s, sensors=sensors)
+    except TestAborted:
+        return None
+
+
+def _replay(twin: ActuatorTwin, meas: Measured, stop: int | None, *, timestep_s: float,
+            sensors: bool) -> dict:
+    """:func:`replay_actuator`, raising :class:`TestAborted` on an interlock trip."""
     stop = meas.n if stop is None else stop
     plant, sub = twin.plant(timestep_s=timestep_s)
-    every = int(round(meas.dt_s / sub))
-    if every < 1 or abs(every * sub - meas.dt_s) > 1e-6 * meas.dt_s:
-        raise ScenarioError("sub_step_ms", sub * 1e3,
-                            f"must divide the logging period {meas.dt_s * 1e3:g} ms")
+    every = steps_per_period(meas.dt_s, sub, key="sub_step_ms", value=sub * 1e3,
+                             reason=f"must divide the logging period {meas.dt_s * 1e3:g} ms")
     t0 = float(meas.t_s[0])
     n_sub = (stop - 1) * every
     t_sub = t0 + (np.arange(n_sub) + 1) * sub - twin.command_delay_s()
@@ -215,10 +291,7 @@ def replay_actuator(twin: ActuatorTwin, meas: Measured, stop: int | None = None,
     t_end = float(meas.t_s[stop - 1])
     cmd = twin.command_gain() * np.where(t_sub < t0, meas.channels[ACT_COMMAND][0],
                                          spline(np.clip(t_sub, t0, t_end)))
-    try:
-        sim = _drive(plant, sub, n_sub, cmd, every)
-    except TestAborted:
-        return None
+    sim = _drive(plant, sub, n_sub, cmd, every)
     return twin.apply_sensors(sim, meas.dt_s) if sensors else sim
 
 
@@ -249,7 +322,8 @@ def synthetic_record(twin: ActuatorTwin, duration_s: float = 6.0, *, seed: int =
     the hidden sensor effects applied, then white noise of :data:`NOISE`.
     """
     plant, sub = twin.plant(timestep_s=timestep_s, noise=True, seed=seed)
-    every = int(round(dt_s / sub))
+    every = steps_per_period(dt_s, sub, key="dt_s", value=dt_s,
+                             reason=f"must be a whole number of {sub * 1e3:g} ms sub-steps")
     n_log = int(round(duration_s / dt_s)) + 1
     n_sub = (n_log - 1) * every
     t_sub = (np.arange(n_sub) + 1) * sub

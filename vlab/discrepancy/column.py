@@ -316,7 +316,7 @@ def _timestep(sc) -> float:
     return float(dt_ms) * 1e-3
 
 
-def run_cli(sc, measured_path, out_dir, max_effects, log) -> dict:
+def run_cli(sc, twin: ColumnTwin, measured_path, out_dir, max_effects, log) -> dict:
     """``vlab discrepancy`` on a column scenario: run, write the three files, return findings.
 
     Everything (findings, report, model) is rendered in memory first and
@@ -326,10 +326,6 @@ def run_cli(sc, measured_path, out_dir, max_effects, log) -> dict:
     from vlab.discrepancy.column_report import model_toml, render_report
     from vlab.discrepancy.report import write_texts
 
-    if sc.get("rig.config", "column") != "column":
-        raise ScenarioError("rig.config", sc.get("rig.config"),
-                            "discrepancy.twin = column needs rig.config = column")
-    twin = ColumnTwin.from_scenario(sc)
     settings = settings_from_scenario(sc, max_effects)
     timestep_s = _timestep(sc)
     meas = load_column(measured_path, twin)

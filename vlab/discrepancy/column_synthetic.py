@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vlab.core.clocks import steps_per_period
 from vlab.discrepancy.data import Measured
 from vlab.rigs.column import ColumnRig, ColumnRigConfig
 
@@ -64,7 +65,8 @@ def column_record(hidden: dict | None = None, *, sensor: dict | None = None,
     cfg = ColumnRigConfig(**(hidden or {}))
     rig = ColumnRig(cfg)
     ts = rig.timestep_s
-    nsub = int(round(dt_s / ts))
+    nsub = steps_per_period(dt_s, ts, key="dt_s", value=dt_s,
+                            reason=f"must be a whole number of {ts * 1e3:g} ms physics steps")
     n = int(round(duration_s / dt_s))
     t = (np.arange(n * nsub) + 1) * ts
     # linear envelope, tapered (half cosine over the first 0.2 s) so the beams

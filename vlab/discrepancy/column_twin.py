@@ -42,9 +42,10 @@ import mujoco
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
+from vlab.core.clocks import steps_per_period
 from vlab.core.errors import ScenarioError
 from vlab.discrepancy.data import Measured
-from vlab.discrepancy.twin import SENSOR_EFFECTS, Effect
+from vlab.discrepancy.twin import SENSOR_EFFECTS, SENSOR_PARAMETERS, Effect
 from vlab.discrepancy.twin import Twin as _SensorTwin
 from vlab.rigs.column import ColumnRig, ColumnRigConfig
 
@@ -73,17 +74,24 @@ _MPA = {"storey_fy_MPa", "fy_MPa"}
 
 @dataclass(frozen=True)
 class ColumnTwin:
-    """The nominal column rig of a scenario plus the effects added.
+    """The nominal column rig of a scenario plus the effects added (immutable;
+    satisfies :class:`vlab.core.protocols.Twin`).
 
     Attributes
     ----------
     base : dict
         :class:`ColumnRigConfig` keyword arguments of the nominal twin (SI).
-    effects : list of Effect
+    effects : sequence of Effect
+        Stored as a tuple.
     """
 
-    base: dict
-    effects: list = field(default_factory=list)
+    base: dict = field(default_factory=dict)
+    effects: tuple = ()
+    #: compared channels (the two load cells)
+    compared = COMPARED
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "effects", tuple(self.effects))
 
     @classmethod
     def from_scenario(cls, sc) -> ColumnTwin:
@@ -122,6 +130,25 @@ class ColumnTwin:
         """A copy with ``eff`` added (replacing an effect of the same name and part)."""
         rest = [e for e in self.effects if (e.effect, e.where) != (eff.effect, eff.where)]
         return ColumnTwin(dict(self.base), [*rest, eff])
+
+    def vocabulary(self) -> tuple[str, ...]:
+        """The effect names this twin can add (physical ones, then the sensor ones)."""
+        return (*PHYSICAL, *SENSOR_EFFECTS)
+
+    def example_effect(self, name: str) -> Effect:
+        """A small effect ``name`` at its first part (for contract checks)."""
+        if name in SENSOR_PARAMETERS:
+            key, value = SENSOR_PARAMETERS[name]
+            return Effect(name, COMPARED[0], {key: value})
+        value = {"stiffness_change": 0.9, "connection_flexibility": 5e6, "yield": 300.0,
+                 "coulomb_friction": 20.0}[name]
+        return self.effect(name, PHYSICAL[name][0][0], value)
+
+    def replay(self, measured: Measured, *, timestep_s: float = 1e-4, sensors: bool = True,
+               input_cut_hz: float = 15.0) -> dict[str, np.ndarray]:
+        """Both load cells under the record's beam displacements (:func:`replay`)."""
+        return replay(self, measured, timestep_s=timestep_s, sensors=sensors,
+                      input_cut_hz=input_cut_hz)
 
     def config(self, timestep_s: float = 1e-4) -> ColumnRigConfig:
         """:class:`ColumnRigConfig` of the twin with every physical effect applied."""
@@ -211,10 +238,8 @@ def replay(twin: ColumnTwin, meas: Measured, *, timestep_s: float = 1e-4,
     the beam), with the twin's sensor effects applied when ``sensors``.
     """
     dt = meas.dt_s
-    nsub = int(round(dt / timestep_s))
-    if nsub < 1 or abs(nsub * timestep_s - dt) > 1e-3 * dt:
-        raise ScenarioError("rig.timestep_ms", timestep_s * 1e3,
-                            f"must divide the log period {dt * 1e3:g} ms")
+    nsub = steps_per_period(dt, timestep_s, key="rig.timestep_ms", value=timestep_s * 1e3,
+                            reason=f"must divide the log period {dt * 1e3:g} ms")
     rig = ColumnRig(twin.config(dt / nsub))
     for a in ("act1", "act2"):
         rig.prescribe(a, 0.0)

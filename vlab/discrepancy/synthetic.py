@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
+from vlab.core.clocks import steps_per_period
 from vlab.discrepancy.data import INPUT, OUTPUTS, Measured
 from vlab.discrepancy.twin import READOUTS
 from vlab.rigs.carriage import CarriageRig
@@ -76,7 +77,8 @@ def synthetic_record(duration_s: float = 12.0, *, amplitude_m: float = 0.002,
     Measured
     """
     rig = CarriageRig(discrepancy_rig(timestep_s, **hidden), meshes=False)
-    sub = int(round(dt_s / timestep_s))
+    sub = steps_per_period(dt_s, timestep_s, key="timestep_s",
+                           reason=f"must divide the logging period {dt_s * 1e3:g} ms")
     n = int(round(duration_s / dt_s))
     t = np.arange(n) * dt_s
     tf = np.arange(n * sub) * timestep_s

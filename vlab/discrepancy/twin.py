@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vlab.core.clocks import steps_per_period
 from vlab.core.errors import ScenarioError
 from vlab.discrepancy.data import INPUT, OUTPUTS, Measured, smooth_input
 from vlab.rigs.carriage import CarriageRig
@@ -28,7 +29,9 @@ from vlab.rigs.configs import DISCREPANCY_RIG, discrepancy_rig
 __all__ = [
     "CARRIAGES",
     "Effect",
+    "PHYSICAL_EFFECTS",
     "READOUTS",
+    "RIG_KEYS",
     "SENSOR_EFFECTS",
     "SPRINGS",
     "Twin",
@@ -40,6 +43,20 @@ CARRIAGES = ("carriage1", "carriage2", "carriage3")
 #: The lab-record spring names, counted from actuator 1 (rig readouts spring1..spring4).
 SPRINGS = ("spring0", "spring1", "spring2", "spring3")
 SENSOR_EFFECTS = ("sensor_delay", "sensor_gain", "sensor_offset")
+#: Physical vocabulary of the carriage twin -> (first part, a small example's parameters).
+PHYSICAL_EFFECTS = {
+    "coulomb_friction": ("carriage1", {"fc_N": 20.0}),
+    "viscous_damping": ("carriage1", {"dc_N_s_m": 200.0}),
+    "mass_change": ("carriage1", {"dm_kg": 5.0}),
+    "gap": ("carriage1", {"gap_m": 1e-3, "k_N_m": 2e5, "side": 1.0}),
+    "stiffness_change": ("spring1", {"dk_N_m": 5e3}),
+    "hardening_spring": ("spring1", {"k3_N_m3": 3e9}),
+    "backlash": ("spring1", {"backlash_m": 4e-4}),
+    "hysteresis": ("spring1", {"k_N_m": 2e4, "fy_N": 8.0}),
+}
+#: Sensor effect -> its parameter and a small example value.
+SENSOR_PARAMETERS = {"sensor_delay": ("delay_s", 2e-3), "sensor_gain": ("gain", 1.05),
+                     "sensor_offset": ("offset", 1e-4)}
 #: CSV channel -> rig readout.
 READOUTS = {
     "act1_force": "act1.force_N",
@@ -83,25 +100,72 @@ def _vector(value, n: int) -> list[float]:
     return [float(v) for v in value]
 
 
-@dataclass
+@dataclass(frozen=True)
 class Twin:
-    """Nominal rig keywords plus added effects.
+    """Nominal rig keywords plus added effects (immutable; satisfies
+    :class:`vlab.core.protocols.Twin`).
 
     Parameters
     ----------
     base : dict
         ``discrepancy_rig`` keywords of the nominal twin (from the scenario's
         ``rig.*`` keys); missing ones take :data:`DISCREPANCY_RIG` values.
-    effects : list of Effect
-        Effects added by the workflow, in order.
+    effects : sequence of Effect
+        Effects added by the workflow, in order (stored as a tuple).
     """
 
     base: dict = field(default_factory=dict)
-    effects: list = field(default_factory=list)
+    effects: tuple = ()
+    #: compared channels (every logged channel but the replayed ``act1_disp``)
+    compared = tuple(OUTPUTS)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "effects", tuple(self.effects))
+
+    @classmethod
+    def from_scenario(cls, sc) -> Twin:
+        """The nominal twin of a scenario's ``rig.*`` keys and its
+        ``discrepancy.sensor.<channel>.*`` corrections.
+
+        Raises
+        ------
+        ScenarioError
+            Naming ``rig.config`` (not ``discrepancy_rig``) or the bad ``rig.<key>``.
+        """
+        config = sc.get("rig.config", "discrepancy_rig")
+        if config != "discrepancy_rig":
+            raise ScenarioError("rig.config", config, "the carriage twin needs discrepancy_rig "
+                                "(other rigs: set discrepancy.twin)")
+        base = {k: sc.get(f"rig.{k}") for k in RIG_KEYS if sc.get(f"rig.{k}") is not None}
+        discrepancy_rig(**base)  # validates, naming rig.<key>
+        effects = []
+        for key, val in sc.values.items():
+            if key.startswith("discrepancy.sensor."):
+                _, _, ch, p = key.split(".")
+                name = {"delay_s": "sensor_delay", "gain": "sensor_gain", "offset": "sensor_offset"}
+                effects.append(Effect(name[p], ch, {p: float(val)}))
+        return cls(base, effects)
 
     def with_effect(self, eff: Effect) -> Twin:
-        """A copy of this twin with ``eff`` added."""
+        """A copy of this twin with ``eff`` added (this one unchanged)."""
         return Twin(dict(self.base), [*self.effects, eff])
+
+    def vocabulary(self) -> tuple[str, ...]:
+        """The effect names this twin can add (physical ones, then the sensor ones)."""
+        return (*PHYSICAL_EFFECTS, *SENSOR_EFFECTS)
+
+    def example_effect(self, name: str) -> Effect:
+        """A small effect ``name`` at its first part (for contract checks)."""
+        if name in SENSOR_PARAMETERS:
+            key, value = SENSOR_PARAMETERS[name]
+            return Effect(name, "c1_disp", {key: value})
+        where, params = PHYSICAL_EFFECTS[name]
+        return Effect(name, where, dict(params))
+
+    def replay(self, measured: Measured, *, timestep_s: float = 1e-4, start: int = 0,
+               stop: int | None = None, channels=tuple(OUTPUTS)) -> dict:
+        """The twin's channels under the record's actuator displacement (:func:`replay`)."""
+        return replay(self, measured, start, stop, timestep_s=timestep_s, channels=channels)
 
     def nominal(self, key: str) -> list[float]:
         """Nominal per-part values of a rig keyword (3 per carriage or 4 per spring)."""
@@ -222,10 +286,9 @@ def replay(twin: Twin, meas: Measured, start: int = 0, stop: int | None = None, 
     """
     stop = meas.n if stop is None else stop
     dt = meas.dt_s
-    sub = int(round(dt / timestep_s))
-    if sub < 1 or abs(sub * timestep_s - dt) > 1e-9 * max(dt, 1.0) + 1e-3 * timestep_s:
-        raise ScenarioError("discrepancy.fit_timestep_ms", timestep_s * 1e3,
-                            f"must divide the logging period {dt * 1e3:g} ms")
+    sub = steps_per_period(dt, timestep_s, key="discrepancy.fit_timestep_ms",
+                           value=timestep_s * 1e3,
+                           reason=f"must divide the logging period {dt * 1e3:g} ms")
     xs, vs, acs = smooth_input(meas.channels[INPUT], dt)
     rig = twin.build(timestep_s)
     if start > 0:  # the physical state: the twin's sensor effects undone

@@ -54,7 +54,7 @@ from vlab.discrepancy.candidates import (
 from vlab.discrepancy.data import Measured, estimate_noise
 from vlab.discrepancy.twin import Effect, Twin, replay
 
-__all__ = ["Round", "Settings", "Result", "run_workflow", "settings_from_scenario"]
+__all__ = ["Round", "Settings", "Result", "run_cli", "run_workflow", "settings_from_scenario"]
 
 _BAND_HZ = 25.0
 
@@ -481,3 +481,15 @@ def settings_from_scenario(sc, max_effects: int | None = None):
             raise ScenarioError("--max-effects", max_effects, "must be >= 0")
         s.max_effects = max_effects
     return s
+
+
+def run_cli(sc, twin: Twin, measured_path, out_dir, max_effects, log) -> dict:
+    """``vlab discrepancy`` on the three-carriage twin: run, write the three files, return
+    the findings."""
+    from vlab.discrepancy.data import load_measured
+    from vlab.discrepancy.report import write_outputs
+
+    settings = settings_from_scenario(sc, max_effects)
+    meas = load_measured(measured_path, nominal_k0_N_m=twin.nominal("springs_N_m")[0])
+    result = run_workflow(meas, twin, settings, log=log)
+    return write_outputs(out_dir, meas, result, sc.values)
