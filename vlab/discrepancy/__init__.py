@@ -7,7 +7,8 @@ Modules: :mod:`~vlab.discrepancy.data` (CSV loading and validation),
 :mod:`~vlab.discrepancy.twin` (twin and replay),
 :mod:`~vlab.discrepancy.localise` (gap, residual maps, missing forces),
 :mod:`~vlab.discrepancy.candidates` (effect vocabulary, screening),
-:mod:`~vlab.discrepancy.workflow` (fits, selection, greedy loop),
+:mod:`~vlab.discrepancy.driver` (the loop written once: settings, selection, results),
+:mod:`~vlab.discrepancy.workflow` (the carriage twin's screening, fits and polish),
 :mod:`~vlab.discrepancy.report` (findings.json, report.html, model.toml),
 :mod:`~vlab.discrepancy.twins` (the registry of twins, :data:`TWINS`, and
 :func:`run_discrepancy`, the command below its argument parsing).

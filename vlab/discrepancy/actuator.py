@@ -62,19 +62,23 @@ from vlab.discrepancy.actuator_twin import (
 )
 from vlab.discrepancy.candidates import sensor_candidates
 from vlab.discrepancy.data import Measured, estimate_noise, load_measured
-from vlab.discrepancy.twin import SENSOR_EFFECTS, Effect
-from vlab.discrepancy.workflow import (
+from vlab.discrepancy.driver import (
+    Accepted,
+    Proposal,
     Result,
     Round,
     Settings,
-    _crit,
-    _seg_gap,
-    _segments,
+    Trial,
+    criterion,
+    drive,
+    seg_gap,
+    segments,
     settings_from_scenario,
 )
+from vlab.discrepancy.twin import SENSOR_EFFECTS, Effect
 
-__all__ = ["load_actuator_record", "model_toml", "run_actuator_workflow", "run_cli",
-           "twin_from_scenario", "write_actuator_outputs"]
+__all__ = ["ActuatorStrategy", "load_actuator_record", "model_toml", "run_actuator_workflow",
+           "run_cli", "twin_from_scenario", "write_actuator_outputs"]
 
 # ------------------------------------------------------------------ inputs
 def twin_from_scenario(sc) -> ActuatorTwin:
@@ -279,6 +283,113 @@ def _state_map(meas: Measured, sim: dict, noise: dict) -> dict:
     return out
 
 
+class ActuatorStrategy:
+    """The actuator twin's plug into :func:`~vlab.discrepancy.driver.drive`.
+
+    Screening by first-order expansions and probe replays (:func:`_screen`), sensor
+    entries sized in closed form, bounded scalar fits of the physical candidates
+    worth their replays, the joint refinement of every physical effect and the
+    re-sizing of the sensor effects found (module docstring).
+    """
+
+    label = None
+    nominal, noun, full_gap = "nominal twin", "candidate", "gap"
+
+    def __init__(self, meas: Measured, settings: Settings):
+        self.meas, self.settings = meas, settings
+
+    def start(self, twin: ActuatorTwin) -> tuple[dict, dict]:
+        meas, ts = self.meas, self.settings.final_timestep_s
+        self.noise = {c: estimate_noise(meas.channels[c], meas.dt_s) for c in ACT_OUTPUTS}
+        raw = replay_actuator(twin, meas, timestep_s=ts, sensors=False)
+        if raw is None:
+            raise ScenarioError("--scenario", "actuator twin", "the nominal twin trips an "
+                                "interlock on this record")
+        sim = twin.apply_sensors(raw, meas.dt_s)
+        ratio = float(np.std(meas.channels["act1_force"]) / max(np.std(sim["act1_force"]), 1e-9))
+        if not 0.1 < ratio < 10.0:
+            raise ScenarioError("column act1_force", round(ratio, 4), f"RMS is {ratio:.3g} x "
+                                "that of the nominal twin's force: wrong units?")
+        self.raw, self.nominal_fc = raw, float(twin._params()[0].seal_coulomb_N)
+        self.train, self.val = segments(meas.n, meas.dt_s)
+        return self.noise, sim
+
+    def n_added(self, twin: ActuatorTwin, result: Result) -> int:
+        return len(twin.effects)
+
+    def propose(self, twin: ActuatorTwin, sim: dict, gap: float) -> Proposal:
+        meas, noise, settings, train = self.meas, self.noise, self.settings, self.train
+        g0 = seg_gap(meas.channels, sim, noise, self.val)
+        c0 = criterion(g0, int(self.val.sum()), meas.dt_s, 0)
+        have = {(e.effect, e.where) for e in twin.effects}
+        ranked = _screen(twin, meas, sim, noise, train, settings.final_timestep_s,
+                         self.nominal_fc)
+        rnd = Round(gap, (float(meas.t_s[0]), float(meas.t_s[-1])),
+                    [{"candidate": Effect(d["effect"], PHYSICAL[d["effect"]][0]),
+                      "reduction": d["reduction"]} for d in ranked], [])
+        sensors = []
+        r_base = _residual(meas, sim, noise, train)
+        for eff in sensor_candidates(meas.channels, sim, meas.dt_s, noise, train):
+            if eff.where in ACT_OUTPUTS and (eff.effect, eff.where) not in have:
+                s = ActuatorTwin({}, [eff]).apply_sensors(sim, meas.dt_s)
+                r_s = _residual(meas, s, noise, train)
+                sensors.append((eff, s, 1.0 - float(r_s @ r_s) / max(float(r_base @ r_base),
+                                                                      1e-30)))
+        best_sensor = max([red for _, _, red in sensors], default=0.0)
+        floor = max(settings.min_screen, 0.9 * best_sensor,
+                    0.5 * ranked[0]["reduction"] if ranked else 1.0)
+        trials = []
+        for d in [d for d in ranked if d["reduction"] >= floor][:settings.n_fit]:
+            eff, r_new = _fit_physical(twin, d, meas, noise, train, settings)
+            if r_new is not None:
+                trials.append(Trial([eff], twin.with_effect(eff).apply_sensors(r_new, meas.dt_s),
+                                    1, d["reduction"], c0, g0, r_new))
+        trials += [Trial([eff], s, 1, None, c0, g0, self.raw) for eff, s, _ in sensors]
+        return Proposal(rnd, trials, meas.channels, self.val, g0)
+
+    def polish(self, twin: ActuatorTwin, best: Trial) -> Accepted:
+        meas, noise, train = self.meas, self.noise, self.train
+        (eff,), s_new, raw_new = best.effects, best.sim, best.extra
+        trial = twin.with_effect(eff)
+        if eff.effect in PHYSICAL:
+            polished, r_pol = _polish(trial, meas, noise, train | self.val, self.settings)
+            if r_pol is not None:
+                trial, raw_new = polished, r_pol
+                s_new = trial.apply_sensors(raw_new, meas.dt_s)
+        resized, s_res = _resize_sensors(trial, raw_new, meas, noise, train)
+        if seg_gap(meas.channels, s_res, noise, train) < seg_gap(meas.channels, s_new, noise,
+                                                                 train):
+            trial, s_new = resized, s_res
+        return Accepted(trial, s_new, localise.gap(meas, s_new, noise), [eff], raw_new)
+
+    def rejected(self, rnd: Round, acc: Accepted) -> None:
+        pass
+
+    def record(self, result: Result, rnd: Round, acc: Accepted, say) -> None:
+        (eff,), self.raw = acc.chosen, acc.extra
+        final = {(e.effect, e.where): e for e in acc.twin.effects}
+        for r in result.rounds:  # earlier effects re-balanced by the joint refinement
+            if r.chosen is not None:
+                r.chosen = final.get((r.chosen.effect, r.chosen.where), r.chosen)
+        rnd.chosen, rnd.gap_after, rnd.sim_after = final[(eff.effect, eff.where)], acc.gap, acc.sim
+        say(f"added {eff.effect} at {eff.where} {rnd.chosen.parameters}: "
+            f"gap {rnd.gap_before:.3f} -> {acc.gap:.3f}")
+
+    def finish(self, result: Result, say) -> None:
+        meas, noise, twin = self.meas, self.noise, result.twin
+        s0, sim = result.sim_before, result.sim_after
+        if result.gap_after <= self.settings.noise_gap and not twin.effects:
+            say("residual at the noise level: no missing effect")
+        result.effects = list(twin.effects)
+        result.maps = {"time": localise.time_map(meas, s0, noise),
+                       "time_after": localise.time_map(meas, sim, noise),
+                       "frequency": localise.frequency_map(meas, s0, noise),
+                       "frequency_after": localise.frequency_map(meas, sim, noise),
+                       "state": _state_map(meas, s0, noise),
+                       "channels_before": localise.channel_gaps(meas, s0, noise),
+                       "channels_after": localise.channel_gaps(meas, sim, noise)}
+
+
 def run_actuator_workflow(meas: Measured, twin: ActuatorTwin, settings: Settings | None = None,
                           log=None) -> Result:
     """The greedy discrepancy loop on an actuator record (module docstring).
@@ -299,103 +410,7 @@ def run_actuator_workflow(meas: Measured, twin: ActuatorTwin, settings: Settings
         With ``twin`` the updated :class:`ActuatorTwin`.
     """
     settings = settings or Settings()
-    say = log or (lambda _m: None)
-    ts = settings.final_timestep_s
-    noise = {c: estimate_noise(meas.channels[c], meas.dt_s) for c in ACT_OUTPUTS}
-    raw = replay_actuator(twin, meas, timestep_s=ts, sensors=False)
-    if raw is None:
-        raise ScenarioError("--scenario", "actuator twin", "the nominal twin trips an interlock "
-                            "on this record")
-    sim = twin.apply_sensors(raw, meas.dt_s)
-    ratio = float(np.std(meas.channels["act1_force"]) / max(np.std(sim["act1_force"]), 1e-9))
-    if not 0.1 < ratio < 10.0:
-        raise ScenarioError("column act1_force", round(ratio, 4),
-                            f"RMS is {ratio:.3g} x that of the nominal twin's force: wrong units?")
-    gap0 = localise.gap(meas, sim, noise)
-    result = Result(twin, noise, gap0, gap0, sim, sim)
-    current = gap0
-    nominal_fc = float(twin._params()[0].seal_coulomb_N)
-    train, val = _segments(meas.n, meas.dt_s)
-    n_val = int(val.sum())
-    say(f"nominal twin: gap {gap0:.3f}")
-    while len(twin.effects) < settings.max_effects and current > settings.noise_gap:
-        g0 = _seg_gap(meas.channels, sim, noise, val)
-        c0 = _crit(g0, n_val, meas.dt_s, 0)
-        have = {(e.effect, e.where) for e in twin.effects}
-        ranked = _screen(twin, meas, sim, noise, train, ts, nominal_fc)
-        rnd = Round(current, (float(meas.t_s[0]), float(meas.t_s[-1])),
-                    [{"candidate": Effect(d["effect"], PHYSICAL[d["effect"]][0]),
-                      "reduction": d["reduction"]} for d in ranked], [])
-        tried = []
-        sensors = []
-        r_base = _residual(meas, sim, noise, train)
-        for eff in sensor_candidates(meas.channels, sim, meas.dt_s, noise, train):
-            if eff.where in ACT_OUTPUTS and (eff.effect, eff.where) not in have:
-                s = ActuatorTwin({}, [eff]).apply_sensors(sim, meas.dt_s)
-                r_s = _residual(meas, s, noise, train)
-                sensors.append((eff, s, 1.0 - float(r_s @ r_s) / max(float(r_base @ r_base),
-                                                                      1e-30)))
-        best_sensor = max([red for _, _, red in sensors], default=0.0)
-        floor = max(settings.min_screen, 0.9 * best_sensor,
-                    0.5 * ranked[0]["reduction"] if ranked else 1.0)
-        for d in [d for d in ranked if d["reduction"] >= floor][:settings.n_fit]:
-            eff, r_new = _fit_physical(twin, d, meas, noise, train, settings)
-            if r_new is not None:
-                tried.append((eff, twin.with_effect(eff).apply_sensors(r_new, meas.dt_s),
-                              r_new, d["reduction"]))
-        tried += [(eff, s, raw, None) for eff, s, _ in sensors]
-        best = None
-        for eff, s, r_new, red in tried:
-            g_val = _seg_gap(meas.channels, s, noise, val)
-            crit = _crit(g_val, n_val, meas.dt_s, 1)
-            rnd.tried.append({"effects": [eff.as_dict()], "gap_val": g_val,
-                              "criterion_change": crit - c0, "screening_reduction": red,
-                              "n_parameters": 1})
-            if crit < c0 and g_val <= (1 - settings.min_improvement) * g0 and (
-                    best is None or crit - c0 < best[1]):
-                best = (eff, crit - c0, s, r_new)
-        rnd.tried.sort(key=lambda d: d["criterion_change"])
-        result.rounds.append(rnd)
-        if best is None:
-            say(f"no candidate improves the held-back gap {g0:.3f} enough: stop")
-            break
-        eff, _, s_new, raw_new = best
-        trial = twin.with_effect(eff)
-        if eff.effect in PHYSICAL:
-            polished, r_pol = _polish(trial, meas, noise, train | val, settings)
-            if r_pol is not None:
-                trial, raw_new = polished, r_pol
-                s_new = trial.apply_sensors(raw_new, meas.dt_s)
-        resized, s_res = _resize_sensors(trial, raw_new, meas, noise, train)
-        if _seg_gap(meas.channels, s_res, noise, train) < _seg_gap(meas.channels, s_new, noise,
-                                                                  train):
-            trial, s_new = resized, s_res
-        gap_new = localise.gap(meas, s_new, noise)
-        if gap_new > (1 - settings.min_improvement) * current:
-            say(f"{eff.effect} at {eff.where} does not shrink the gap "
-                f"({current:.3f} -> {gap_new:.3f}): stop")
-            break
-        twin, sim, raw, current = trial, s_new, raw_new, gap_new
-        final = {(e.effect, e.where): e for e in twin.effects}
-        for r in result.rounds:  # earlier effects re-balanced by the joint refinement
-            if r.chosen is not None:
-                r.chosen = final.get((r.chosen.effect, r.chosen.where), r.chosen)
-        rnd.chosen, rnd.gap_after, rnd.sim_after = final[(eff.effect, eff.where)], current, sim
-        say(f"added {eff.effect} at {eff.where} {rnd.chosen.parameters}: "
-            f"gap {rnd.gap_before:.3f} -> {current:.3f}")
-    if current <= settings.noise_gap and not twin.effects:
-        say("residual at the noise level: no missing effect")
-    result.twin, result.effects = twin, list(twin.effects)
-    result.gap_after, result.sim_after = current, sim
-    s0 = result.sim_before
-    result.maps = {"time": localise.time_map(meas, s0, noise),
-                   "time_after": localise.time_map(meas, sim, noise),
-                   "frequency": localise.frequency_map(meas, s0, noise),
-                   "frequency_after": localise.frequency_map(meas, sim, noise),
-                   "state": _state_map(meas, s0, noise),
-                   "channels_before": localise.channel_gaps(meas, s0, noise),
-                   "channels_after": localise.channel_gaps(meas, sim, noise)}
-    return result
+    return drive(ActuatorStrategy(meas, settings), meas, twin, settings, log)
 
 
 # ----------------------------------------------------------------- outputs

@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -50,17 +49,23 @@ from vlab.discrepancy import localise
 from vlab.discrepancy.candidates import sensor_candidates
 from vlab.discrepancy.column_twin import COMPARED, PHYSICAL, ColumnTwin, replay
 from vlab.discrepancy.data import Measured, estimate_noise, load_measured
-from vlab.discrepancy.workflow import (
+from vlab.discrepancy.driver import (
+    Accepted,
+    Proposal,
+    Result,
+    Round,
     Settings,
-    _crit,
-    _residual_vector,
-    _seg_gap,
-    _segments,
+    Trial,
+    criterion,
+    drive,
+    residual_vector,
+    seg_gap,
+    segments,
     settings_from_scenario,
 )
 
-__all__ = ["AMBIGUOUS_DJ", "OUTPUTS", "ColumnResult", "load_column", "run_cli",
-           "run_column_workflow"]
+__all__ = ["AMBIGUOUS_DJ", "OUTPUTS", "ColumnResult", "ColumnStrategy", "load_column",
+           "run_cli", "run_column_workflow"]
 
 #: Compared and input channels besides ``act1_disp`` and their units.
 OUTPUTS = {"act2_disp": "m", "act1_force": "N", "act2_force": "N"}
@@ -97,37 +102,8 @@ def load_column(path, twin: ColumnTwin) -> Measured:
     return meas
 
 
-@dataclass
-class ColumnResult:
-    """Outcome of :func:`run_column_workflow`."""
-
-    twin: ColumnTwin
-    noise: dict
-    gap_before: float
-    gap_after: float
-    sim_before: dict
-    sim_after: dict
-    rounds: list = field(default_factory=list)
-
-    @property
-    def effects(self) -> list:
-        """The effects added (in order)."""
-        return [r["chosen"] for r in self.rounds if r.get("chosen") is not None]
-
-    def findings(self) -> dict:
-        """The ``findings.json`` content (docs/discrepancy.md)."""
-        out = []
-        for r in self.rounds:
-            if r.get("chosen") is None:
-                continue
-            e = {**r["chosen"].as_dict(), "gap_before": r["gap_before"],
-                 "gap_after": r["gap_after"]}
-            if r.get("indistinguishable_from"):
-                e["indistinguishable_from"] = r["indistinguishable_from"]
-            out.append(e)
-        return {"gap_before": self.gap_before, "gap_after": self.gap_after, "effects": out,
-                "noise": self.noise, "twin": "column",
-                "conclusion": "no missing effect" if not out else f"{len(out)} effect(s) added"}
+#: The column workflow's result is the common one (kept under its old name).
+ColumnResult = Result
 
 
 class _Budget(Exception):
@@ -163,7 +139,7 @@ class _Problem:
 
     def __init__(self, meas: Measured, noise: dict, timestep_s: float):
         self.meas, self.noise, self.timestep_s = meas, noise, timestep_s
-        self.train, self.val = _segments(meas.n, meas.dt_s)
+        self.train, self.val = segments(meas.n, meas.dt_s)
         self.seg = {c: meas.channels[c] for c in COMPARED}
         self.n_replays = 0
 
@@ -172,13 +148,13 @@ class _Problem:
         return replay(twin, self.meas, timestep_s=self.timestep_s)
 
     def resid(self, sim: dict, mask=None) -> np.ndarray:
-        return _residual_vector(self.seg, sim, self.noise, self.train if mask is None else mask)
+        return residual_vector(self.seg, sim, self.noise, self.train if mask is None else mask)
 
     def val_gap(self, sim: dict) -> float:
-        return _seg_gap(self.seg, sim, self.noise, self.val)
+        return seg_gap(self.seg, sim, self.noise, self.val)
 
     def crit(self, g_val: float, p: int) -> float:
-        return _crit(g_val, int(self.val.sum()), self.meas.dt_s, p)
+        return criterion(g_val, int(self.val.sum()), self.meas.dt_s, p)
 
 
 def _screen(prob: _Problem, twin: ColumnTwin, sim0: dict, have: set) -> list[dict]:
@@ -231,8 +207,75 @@ def _fit(prob: _Problem, twin: ColumnTwin, cand: dict, budget: int):
     return tw.effects[-1], s, tw
 
 
+class ColumnStrategy:
+    """The column twin's plug into :func:`~vlab.discrepancy.driver.drive`.
+
+    One perturbed replay per physical entry (:func:`_screen`), output-error fits of
+    the best ``n_fit`` (:func:`_fit`), the load-cell sensor entries in closed form;
+    entries within :data:`AMBIGUOUS_DJ` of the chosen one are reported as
+    ``indistinguishable_from`` (module docstring).
+    """
+
+    label, nominal, noun, full_gap = "column", "nominal column twin", "entry", "gap"
+
+    def __init__(self, meas: Measured, settings: Settings, timestep_s: float):
+        self.meas, self.settings, self.timestep_s = meas, settings, timestep_s
+
+    def start(self, twin: ColumnTwin) -> tuple[dict, dict]:
+        meas = self.meas
+        self.noise = {c: estimate_noise(meas.channels[c], meas.dt_s) for c in COMPARED}
+        self.prob = _Problem(meas, self.noise, self.timestep_s)
+        return self.noise, self.prob.sim(twin)
+
+    def n_added(self, twin: ColumnTwin, result: Result) -> int:
+        return sum(r.chosen is not None for r in result.rounds)
+
+    def propose(self, twin: ColumnTwin, sim: dict, gap: float) -> Proposal:
+        prob, settings, dt = self.prob, self.settings, self.meas.dt_s
+        have = {(e.effect, e.where) for e in twin.effects}
+        g_val0 = prob.val_gap(sim)
+        crit0 = prob.crit(g_val0, 0)
+        ranked = _screen(prob, twin, sim, have)
+        rnd = Round(gap, (float(self.meas.t_s[0]), float(self.meas.t_s[-1])), ranked, [])
+        self.trials = []
+        for cand in [d for d in ranked if d["reduction"] >= settings.min_screen][:settings.n_fit]:
+            eff, s, tw = _fit(prob, twin, cand, settings.max_evaluations)
+            self.trials.append(Trial([eff], s, 1, cand["reduction"], crit0, g_val0, tw))
+        for eff in sensor_candidates(prob.seg, sim, dt, self.noise, prob.train):
+            if (eff.effect, eff.where) not in have:
+                self.trials.append(Trial([eff], ColumnTwin({}, [eff]).apply_sensors(sim, dt), 1,
+                                         None, crit0, g_val0, twin.with_effect(eff)))
+        return Proposal(rnd, self.trials, prob.seg, prob.val, g_val0)
+
+    def polish(self, twin: ColumnTwin, best: Trial) -> Accepted:
+        (eff,), tw = best.effects, best.extra
+        s_full = best.sim if eff.effect.startswith("sensor_") else self.prob.sim(tw)
+        self.best = best
+        return Accepted(tw, s_full, localise.gap(self.meas, s_full, self.noise), [eff])
+
+    def rejected(self, rnd: Round, acc: Accepted) -> None:
+        pass
+
+    def record(self, result: Result, rnd: Round, acc: Accepted, say) -> None:
+        (eff,), dj = acc.chosen, self.best.dj
+        scored = sorted(self.trials, key=lambda t: t.dj)
+        rnd.chosen, rnd.gap_after = eff, acc.gap
+        rnd.indistinguishable_from = [
+            f"{t.effects[0].effect} at {t.effects[0].where}" for t in scored[1:]
+            if t.dj - dj < AMBIGUOUS_DJ
+            and (t.effects[0].effect, t.effects[0].where) != (eff.effect, eff.where)]
+        say(f"added {eff.effect} at {eff.where} {eff.parameters}: gap {rnd.gap_before:.3f} -> "
+            f"{acc.gap:.3f}")
+
+    def finish(self, result: Result, say) -> None:
+        result.effects = [r.chosen for r in result.rounds if r.chosen is not None]
+        if result.gap_after <= self.settings.noise_gap:
+            say("residual at the noise level" + ("" if result.effects else ": no missing effect"))
+        result.n_replays = self.prob.n_replays
+
+
 def run_column_workflow(meas: Measured, twin: ColumnTwin, settings: Settings | None = None,
-                        log=None, timestep_s: float = 1e-4) -> ColumnResult:
+                        log=None, timestep_s: float = 1e-4) -> Result:
     """Run the greedy discrepancy loop on a validated column record (module docstring).
 
     Parameters
@@ -251,62 +294,11 @@ def run_column_workflow(meas: Measured, twin: ColumnTwin, settings: Settings | N
 
     Returns
     -------
-    ColumnResult
+    Result
+        With ``n_replays``, and ``label = "column"`` (the findings' ``"twin"``).
     """
     settings = settings or Settings()
-    say = log or (lambda _m: None)
-    noise = {c: estimate_noise(meas.channels[c], meas.dt_s) for c in COMPARED}
-    prob = _Problem(meas, noise, timestep_s)
-    sim = prob.sim(twin)
-    gap0 = localise.gap(meas, sim, noise)
-    result = ColumnResult(twin, noise, gap0, gap0, sim, sim)
-    current = gap0
-    say(f"nominal column twin: gap {gap0:.3f}")
-    while len(result.effects) < settings.max_effects and current > settings.noise_gap:
-        have = {(e.effect, e.where) for e in twin.effects}
-        g_val0 = prob.val_gap(sim)
-        crit0 = prob.crit(g_val0, 0)
-        ranked = _screen(prob, twin, sim, have)
-        rnd = {"gap_before": current, "screened": ranked, "tried": []}
-        tried = []
-        for cand in [d for d in ranked if d["reduction"] >= settings.min_screen][:settings.n_fit]:
-            eff, s, tw = _fit(prob, twin, cand, settings.max_evaluations)
-            tried.append((eff, s, tw))
-        for eff in sensor_candidates(prob.seg, sim, meas.dt_s, noise, prob.train):
-            if (eff.effect, eff.where) not in have:
-                tried.append((eff, ColumnTwin({}, [eff]).apply_sensors(sim, meas.dt_s),
-                              twin.with_effect(eff)))
-        scored = []
-        for eff, s, tw in tried:
-            g_val = prob.val_gap(s)
-            dj = prob.crit(g_val, 1) - crit0
-            scored.append((dj, g_val, eff, s, tw))
-            rnd["tried"].append({**eff.as_dict(), "gap_val": g_val, "criterion_change": dj})
-        scored.sort(key=lambda x: x[0])
-        rnd["tried"].sort(key=lambda d: d["criterion_change"])
-        result.rounds.append(rnd)
-        ok = [x for x in scored if x[0] < 0 and x[1] <= (1 - settings.min_improvement) * g_val0]
-        if not ok:
-            say(f"no entry improves the held-back gap {g_val0:.3f} enough: stop")
-            break
-        dj, _, eff, s, tw = ok[0]
-        s_full = s if eff.effect.startswith("sensor_") else prob.sim(tw)
-        gap_new = localise.gap(meas, s_full, noise)
-        if gap_new > (1 - settings.min_improvement) * current:
-            say(f"{eff.effect} at {eff.where} does not shrink the gap "
-                f"({current:.3f} -> {gap_new:.3f}): stop")
-            break
-        rnd.update(chosen=eff, gap_after=gap_new, indistinguishable_from=[
-            f"{x[2].effect} at {x[2].where}" for x in scored[1:]
-            if x[0] - dj < AMBIGUOUS_DJ and (x[2].effect, x[2].where) != (eff.effect, eff.where)])
-        say(f"added {eff.effect} at {eff.where} {eff.parameters}: gap {current:.3f} -> "
-            f"{gap_new:.3f}")
-        twin, sim, current = tw, s_full, gap_new
-    if current <= settings.noise_gap:
-        say("residual at the noise level" + ("" if result.effects else ": no missing effect"))
-    result.twin, result.gap_after, result.sim_after = twin, current, sim
-    result.n_replays = prob.n_replays
-    return result
+    return drive(ColumnStrategy(meas, settings, timestep_s), meas, twin, settings, log)
 
 
 def _timestep(sc) -> float:

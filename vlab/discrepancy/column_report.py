@@ -82,17 +82,19 @@ def render_report(meas: Measured, result) -> str:
     ev = []
     for i, rnd in enumerate(result.rounds, start=1):
         scr = "".join(f"<tr><td>{d['effect']}</td><td>{d['where']}</td>"
-                      f"<td>{d['reduction']:.3f}</td></tr>" for d in rnd["screened"])
+                      f"<td>{d['reduction']:.3f}</td></tr>" for d in rnd.screened)
         tried = "".join(
-            f"<tr><td>{d['effect']}</td><td>{d['where']}</td>"
-            f"<td>{html.escape(json.dumps(d['parameters']))}</td><td>{d['gap_val']:.3f}</td>"
-            f"<td>{d['criterion_change']:.1f}</td></tr>" for d in rnd["tried"][:12])
-        ch = rnd.get("chosen")
+            f"<tr><td>{' + '.join(e['effect'] for e in d['effects'])}</td>"
+            f"<td>{' + '.join(e['where'] for e in d['effects'])}</td>"
+            f"<td>{html.escape(json.dumps([e['parameters'] for e in d['effects']]))}</td>"
+            f"<td>{d['gap_val']:.3f}</td><td>{d['criterion_change']:.1f}</td></tr>"
+            for d in rnd.tried[:12])
+        ch = rnd.chosen
         chosen = ("none (stop)" if ch is None else
                   f"<b>{ch.effect}</b> at <b>{ch.where}</b> "
                   f"{html.escape(json.dumps(ch.as_dict()['parameters']))}, gap "
-                  f"{rnd['gap_before']:.3f} &rarr; {rnd['gap_after']:.3f}")
-        amb = rnd.get("indistinguishable_from")
+                  f"{rnd.gap_before:.3f} &rarr; {rnd.gap_after:.3f}")
+        amb = rnd.indistinguishable_from
         if amb:
             chosen += f" (indistinguishable from {html.escape(', '.join(amb))})"
         ev.append(f"<h3>Round {i}</h3><p>Chosen: {chosen}</p><table><tr><th>screened</th>"

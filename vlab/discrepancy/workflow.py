@@ -1,5 +1,9 @@
 """The model-discrepancy workflow (docs/discrepancy.md): find, name, add, show the gap shrink.
 
+The three-carriage twin's strategy (:class:`CarriageStrategy`) for the loop of
+:func:`vlab.discrepancy.driver.drive`, which runs the rounds, the selection
+and the stopping rule.
+
 One round (repeated greedily, at most ``max_effects`` times):
 
 1. replay the record through the twin (prescribed actuator 1 displacement)
@@ -38,12 +42,9 @@ bearing Coulomb term and the gapped-spring dead zone, made systematic.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 from scipy.optimize import least_squares
 
-from vlab.core.errors import ScenarioError
 from vlab.discrepancy import localise
 from vlab.discrepancy.candidates import (
     Candidate,
@@ -52,90 +53,24 @@ from vlab.discrepancy.candidates import (
     sensor_candidates,
 )
 from vlab.discrepancy.data import Measured, estimate_noise
+from vlab.discrepancy.driver import (
+    Accepted,
+    Proposal,
+    Result,
+    Round,
+    Settings,
+    Trial,
+    criterion,
+    drive,
+    residual_vector,
+    seg_gap,
+    segments,
+    settings_from_scenario,
+)
 from vlab.discrepancy.twin import Effect, Twin, replay
 
-__all__ = ["Round", "Settings", "Result", "run_cli", "run_workflow", "settings_from_scenario"]
-
-_BAND_HZ = 25.0
-
-
-@dataclass
-class Settings:
-    """Workflow settings (scenario ``discrepancy.*`` keys).
-
-    Attributes
-    ----------
-    max_effects : int
-        Most effects added.
-    noise_gap : float
-        Gap at or below which the residual counts as noise.
-    min_improvement : float
-        Least relative reduction of the held-back gap for an effect to count.
-    fit_window_s : float
-        Length of the replay window of the output-error fits, s.
-    fit_timestep_s, final_timestep_s : float
-        MuJoCo step of the fits and of the full-record replays, s.
-    n_fit : int
-        Candidates fitted per round (best screened physical ones).
-    max_evaluations : int
-        Replay budget of one candidate fit (least squares, finite-difference
-        Jacobian replays included; doubled for a two-effect candidate).
-    polish_evaluations : int
-        Replays (at ``final_timestep_s``) of the joint polish of every physical
-        effect of the twin.
-    min_screen : float
-        Least fraction of the remaining missing-force energy a physical
-        candidate must explain to be fitted (significance of the screening).
-    """
-
-    max_effects: int = 3
-    noise_gap: float = 1.3
-    min_improvement: float = 0.1
-    fit_window_s: float = 6.0
-    fit_timestep_s: float = 5e-4
-    final_timestep_s: float = 1e-4
-    n_fit: int = 3
-    max_evaluations: int = 18
-    polish_evaluations: int = 12
-    min_screen: float = 0.05
-
-
-@dataclass
-class Round:
-    """Evidence of one round: what was tried and what was chosen."""
-
-    gap_before: float
-    window_s: tuple
-    screened: list
-    tried: list
-    chosen: Effect | None = None
-    gap_after: float | None = None
-    sim_after: dict | None = None
-
-
-@dataclass
-class Result:
-    """Outcome of :func:`run_workflow`."""
-
-    twin: Twin
-    noise: dict
-    gap_before: float
-    gap_after: float
-    sim_before: dict
-    sim_after: dict
-    rounds: list = field(default_factory=list)
-    effects: list = field(default_factory=list)
-    maps: dict = field(default_factory=dict)
-
-    def findings(self) -> dict:
-        """The ``findings.json`` content (docs/discrepancy.md)."""
-        return {"gap_before": self.gap_before, "gap_after": self.gap_after,
-                "effects": [{**r.chosen.as_dict(), "gap_before": r.gap_before,
-                             "gap_after": r.gap_after}
-                            for r in self.rounds if r.chosen is not None],
-                "noise": self.noise,
-                "conclusion": ("no missing effect" if not self.effects else
-                               f"{len(self.effects)} effect(s) added")}
+__all__ = ["CarriageStrategy", "Round", "Settings", "Result", "run_cli", "run_workflow",
+           "settings_from_scenario"]
 
 
 def _window(meas: Measured, sim: dict, noise: dict, length_s: float) -> tuple[int, int]:
@@ -147,29 +82,6 @@ def _window(meas: Measured, sim: dict, noise: dict, length_s: float) -> tuple[in
     start = int(np.argmax(energy[::50]) * 50)
     return start, start + w
 
-
-def _segments(n: int, dt_s: float, burn_s: float = 0.5, seg_s: float = 0.5):
-    """Training (even) and held-back (odd) segment masks after a burn-in."""
-    idx = np.arange(n)
-    burn = int(round(burn_s / dt_s))
-    seg = ((idx - burn) // max(1, int(round(seg_s / dt_s)))) % 2
-    return (idx >= burn) & (seg == 0), (idx >= burn) & (seg == 1)
-
-
-def _crit(g_val: float, n_val: int, dt_s: float, p: int) -> float:
-    n_eff = max(2.0, n_val * 2 * _BAND_HZ * dt_s)
-    return float(n_eff * np.log(g_val ** 2) + p * np.log(n_eff))
-
-
-def _seg_gap(meas_seg: dict, sim: dict, noise: dict, mask: np.ndarray) -> float:
-    return float(np.sqrt(np.mean([np.mean((meas_seg[c][mask] - sim[c][mask]) ** 2) / noise[c] ** 2
-                                  for c in sim])))
-
-
-def _residual_vector(seg: dict, sim: dict, noise: dict, mask: np.ndarray) -> np.ndarray:
-    """Noise-normalised residuals of every channel on ``mask``, stacked (the gap's terms)."""
-    return np.concatenate([(seg[c][mask] - sim[c][mask]) / noise[c] for c in sim]) / np.sqrt(
-        len(sim) * max(1, int(mask.sum())))
 
 
 #: Physical parameters that must stay positive.
@@ -196,7 +108,7 @@ def _least_squares_fit(make, x0: np.ndarray, lower: np.ndarray, upper: np.ndarra
             for e in make(np.asarray(z, float)):
                 tw = tw.with_effect(e)
             sim = replay(tw, meas, a, b, timestep_s=timestep_s)
-            r = _residual_vector(seg, sim, noise, mask)
+            r = residual_vector(seg, sim, noise, mask)
             cache[key] = (r, sim)
         return cache[key][0]
 
@@ -325,6 +237,129 @@ def _pair(mf: dict, accepted: list, cands: list, fit: list, settings: Settings):
              (d2["candidate"], d2["amplitude"], d2["nl"])], total)
 
 
+class CarriageStrategy:
+    """The three-carriage rig's plug into :func:`~vlab.discrepancy.driver.drive`.
+
+    Screening on the missing forces (equation error, :mod:`~vlab.discrepancy.candidates`),
+    output-error fits on the replay window with the largest residual (one candidate,
+    and the best pair), sensor entries sized on the full-record replay, and the
+    joint polish of every physical effect on the whole record (module docstring).
+    """
+
+    label = None
+    nominal, noun, full_gap = "nominal twin", "candidate", "full-record gap"
+
+    def __init__(self, meas: Measured, settings: Settings):
+        self.meas, self.settings = meas, settings
+
+    def start(self, twin: Twin) -> tuple[dict, dict]:
+        meas = self.meas
+        self.noise = {c: estimate_noise(meas.channels[c], meas.dt_s) for c in meas.channels
+                      if c != "act1_disp"}
+        return self.noise, replay(twin, meas, timestep_s=self.settings.final_timestep_s)
+
+    def n_added(self, twin: Twin, result: Result) -> int:
+        return len(twin.effects)
+
+    def propose(self, twin: Twin, sim: dict, gap: float) -> Proposal:
+        meas, noise, settings = self.meas, self.noise, self.settings
+        win = _window(meas, sim, noise, settings.fit_window_s)
+        a, b = win
+        seg = {c: meas.channels[c][a:b] for c in noise}
+        train, val = segments(b - a, meas.dt_s)
+        base = replay(twin, meas, a, b, timestep_s=settings.fit_timestep_s)
+        g_val0 = seg_gap(seg, base, noise, val)
+        crit0 = criterion(g_val0, int(val.sum()), meas.dt_s, 0)
+        ranked, trials = self._physical(twin, win, train, crit0, g_val0)
+        rnd = Round(gap, (float(meas.t_s[a]), float(meas.t_s[b - 1])), ranked[:8], [])
+        # sensor effects act after the replay: size them on the full record's replay
+        # (started at rest, so no initial-state transient), against its own baseline
+        full = {c: sim[c][a:b] for c in sim}
+        g_full0 = seg_gap(seg, full, noise, val)
+        crit_full0 = criterion(g_full0, int(val.sum()), meas.dt_s, 0)
+        have = {(e.effect, e.where) for e in twin.effects}
+        for eff in sensor_candidates(seg, full, meas.dt_s, noise, train):
+            if (eff.effect, eff.where) not in have:
+                trials.append(Trial([eff], twin.with_effect(eff).apply_sensors(full, meas.dt_s),
+                                    1, None, crit_full0, g_full0))
+        return Proposal(rnd, trials, seg, val, g_val0)
+
+    def _physical(self, twin: Twin, win, train, crit0: float, g_val0: float):
+        """Screen the physical vocabulary on the missing forces; fit the best few and the
+        pair on the window.  Returns ``(ranked screening, trials)``."""
+        meas, noise, settings = self.meas, self.noise, self.settings
+        mf = localise.missing_forces(meas, twin)
+        have = {(e.effect, e.where) for e in twin.effects}
+        cands = [c for c in physical_candidates(mf) if (c.effect, c.where) not in have]
+        accepted = []
+        for e in twin.effects:
+            for c in physical_candidates(mf):
+                if (c.effect, c.where) == (e.effect, e.where) and (
+                        c.effect != "gap" or c.side == e.parameters.get("side", 1.0)):
+                    accepted.append((c, c.from_effect(e)[1]))
+        ranked = screen(mf, accepted, cands)
+        trials = []
+        fit = [d for d in ranked if d["reduction"] >= settings.min_screen][:settings.n_fit]
+        for d in fit:
+            cand = d["candidate"]
+            effs, s = _fit_physical([(cand, d["amplitude"], d["nl"])], twin, meas, win, noise,
+                                    train, settings)
+            trials.append(Trial(effs, s, cand.n_parameters, d["reduction"], crit0, g_val0))
+        pair = _pair(mf, accepted, cands, fit, settings) if (
+            len(twin.effects) + 2 <= settings.max_effects) else None
+        if pair is not None:
+            effs, s = _fit_physical(pair[0], twin, meas, win, noise, train, settings)
+            trials.append(Trial(effs, s, sum(c.n_parameters for c, _, _ in pair[0]), pair[1],
+                                crit0, g_val0))
+        return ranked, trials
+
+    def polish(self, twin: Twin, best: Trial) -> Accepted:
+        meas = self.meas
+        polished_twin, chosen = _polish(best.effects, twin, meas, (0, meas.n), self.noise,
+                                        self.settings)
+        trial = polished_twin
+        for e in chosen:
+            trial = trial.with_effect(e)
+        sim = replay(trial, meas, timestep_s=self.settings.final_timestep_s)
+        return Accepted(trial, sim, localise.gap(meas, sim, self.noise), chosen, polished_twin)
+
+    def rejected(self, rnd: Round, acc: Accepted) -> None:
+        rnd.tried.insert(0, {"effects": [e.as_dict() for e in acc.chosen],
+                             "rejected_full_gap": acc.gap})
+
+    def record(self, result: Result, rnd: Round, acc: Accepted, say) -> None:
+        chosen = acc.chosen
+        if len(chosen) == 2:  # a pair: report the first alone, then the second
+            first = replay(acc.extra.with_effect(chosen[0]), self.meas,
+                           timestep_s=self.settings.final_timestep_s)
+            g_first = localise.gap(self.meas, first, self.noise)
+            rnd.chosen, rnd.gap_after, rnd.sim_after = chosen[0], g_first, first
+            rnd = Round(g_first, rnd.window_s, [], [])
+            result.rounds.append(rnd)
+        final = {(e.effect, e.where): e for e in acc.twin.effects}
+        for r in result.rounds:  # earlier effects were re-balanced by the joint polish
+            if r.chosen is not None:
+                r.chosen = final.get((r.chosen.effect, r.chosen.where), r.chosen)
+        rnd.chosen, rnd.gap_after, rnd.sim_after = chosen[-1], acc.gap, acc.sim
+        say(f"added {acc.names} {[e.parameters for e in chosen]}: "
+            f"gap {result.rounds[-len(chosen)].gap_before:.3f} -> {acc.gap:.3f}")
+
+    def finish(self, result: Result, say) -> None:
+        meas, noise, twin = self.meas, self.noise, result.twin
+        sim0, sim = result.sim_before, result.sim_after
+        if result.gap_after <= self.settings.noise_gap:
+            say("residual at the noise level" + (": no missing effect" if not twin.effects
+                                                 else ""))
+        result.effects = list(twin.effects)
+        result.maps = {"time": localise.time_map(meas, sim0, noise),
+                       "time_after": localise.time_map(meas, sim, noise),
+                       "frequency": localise.frequency_map(meas, sim0, noise),
+                       "frequency_after": localise.frequency_map(meas, sim, noise),
+                       "state": localise.state_map(meas, sim0, noise, twin),
+                       "channels_before": localise.channel_gaps(meas, sim0, noise),
+                       "channels_after": localise.channel_gaps(meas, sim, noise)}
+
+
 def run_workflow(meas: Measured, twin: Twin, settings: Settings | None = None,
                  log=None) -> Result:
     """Run the greedy discrepancy loop on a validated record.
@@ -343,144 +378,7 @@ def run_workflow(meas: Measured, twin: Twin, settings: Settings | None = None,
     Result
     """
     settings = settings or Settings()
-    say = log or (lambda _msg: None)
-    noise = {c: estimate_noise(meas.channels[c], meas.dt_s) for c in meas.channels
-             if c != "act1_disp"}
-    sim = replay(twin, meas, timestep_s=settings.final_timestep_s)
-    gap0 = localise.gap(meas, sim, noise)
-    sim0 = sim
-    result = Result(twin, noise, gap0, gap0, sim0, sim0)
-    current_gap = gap0
-    say(f"nominal twin: gap {gap0:.3f}")
-    while len(twin.effects) < settings.max_effects and current_gap > settings.noise_gap:
-        win = _window(meas, sim, noise, settings.fit_window_s)
-        a, b = win
-        seg = {c: meas.channels[c][a:b] for c in noise}
-        train, val = _segments(b - a, meas.dt_s)
-        base = replay(twin, meas, a, b, timestep_s=settings.fit_timestep_s)
-        g_val0 = _seg_gap(seg, base, noise, val)
-        crit0 = _crit(g_val0, int(val.sum()), meas.dt_s, 0)
-        mf = localise.missing_forces(meas, twin)
-        have = {(e.effect, e.where) for e in twin.effects}
-        cands = [c for c in physical_candidates(mf) if (c.effect, c.where) not in have]
-        accepted = []
-        for e in twin.effects:
-            for c in physical_candidates(mf):
-                if (c.effect, c.where) == (e.effect, e.where) and (
-                        c.effect != "gap" or c.side == e.parameters.get("side", 1.0)):
-                    accepted.append((c, c.from_effect(e)[1]))
-        ranked = screen(mf, accepted, cands)
-        rnd = Round(current_gap, (float(meas.t_s[a]), float(meas.t_s[b - 1])), ranked[:8], [])
-        tried = []  # (effects, sim, n_parameters, screening reduction, baseline J, gap)
-        fit = [d for d in ranked if d["reduction"] >= settings.min_screen][:settings.n_fit]
-        for d in fit:
-            cand = d["candidate"]
-            effs, s = _fit_physical([(cand, d["amplitude"], d["nl"])], twin, meas, win, noise,
-                                    train, settings)
-            tried.append((effs, s, cand.n_parameters, d["reduction"], crit0, g_val0))
-        pair = _pair(mf, accepted, cands, fit, settings) if (
-            len(twin.effects) + 2 <= settings.max_effects) else None
-        if pair is not None:
-            effs, s = _fit_physical(pair[0], twin, meas, win, noise, train, settings)
-            tried.append((effs, s, sum(c.n_parameters for c, _, _ in pair[0]), pair[1], crit0,
-                          g_val0))
-        # sensor effects act after the replay: size them on the full record's replay
-        # (started at rest, so no initial-state transient), against its own baseline
-        full = {c: sim[c][a:b] for c in sim}
-        g_full0 = _seg_gap(seg, full, noise, val)
-        crit_full0 = _crit(g_full0, int(val.sum()), meas.dt_s, 0)
-        for eff in sensor_candidates(seg, full, meas.dt_s, noise, train):
-            if (eff.effect, eff.where) in have:
-                continue
-            s = twin.with_effect(eff).apply_sensors(full, meas.dt_s)
-            tried.append(([eff], s, 1, None, crit_full0, g_full0))
-        best = None
-        for effs, s, p, red, c0, g0 in tried:
-            g_val = _seg_gap(seg, s, noise, val)
-            crit = _crit(g_val, int(val.sum()), meas.dt_s, p)
-            rnd.tried.append({"effects": [e.as_dict() for e in effs], "gap_val": g_val,
-                              "criterion_change": crit - c0, "screening_reduction": red,
-                              "n_parameters": p})
-            ok = crit < c0 and g_val <= (1 - settings.min_improvement) * g0
-            if ok and (best is None or crit - c0 < best[1]):
-                best = (effs, crit - c0, g_val)
-        rnd.tried.sort(key=lambda d: d["criterion_change"])
-        result.rounds.append(rnd)
-        if best is None:
-            say(f"no candidate improves the held-back gap {g_val0:.3f} enough: stop")
-            break
-        polished_twin, chosen = _polish(best[0], twin, meas, (0, meas.n), noise, settings)
-        trial = polished_twin
-        for e in chosen:
-            trial = trial.with_effect(e)
-        sim_new = replay(trial, meas, timestep_s=settings.final_timestep_s)
-        gap_new = localise.gap(meas, sim_new, noise)
-        names = " + ".join(f"{e.effect} at {e.where}" for e in chosen)
-        if gap_new > (1 - settings.min_improvement) * current_gap:
-            rnd.tried.insert(0, {"effects": [e.as_dict() for e in chosen],
-                                 "rejected_full_gap": gap_new})
-            say(f"{names} does not shrink the full-record gap "
-                f"({current_gap:.3f} -> {gap_new:.3f}): stop")
-            break
-        if len(chosen) == 2:  # a pair: report the first alone, then the second
-            first = replay(polished_twin.with_effect(chosen[0]), meas,
-                           timestep_s=settings.final_timestep_s)
-            g_first = localise.gap(meas, first, noise)
-            rnd.chosen, rnd.gap_after, rnd.sim_after = chosen[0], g_first, first
-            rnd = Round(g_first, rnd.window_s, [], [])
-            result.rounds.append(rnd)
-        twin, sim, current_gap = trial, sim_new, gap_new
-        final = {(e.effect, e.where): e for e in twin.effects}
-        for r in result.rounds:  # earlier effects were re-balanced by the joint polish
-            if r.chosen is not None:
-                r.chosen = final.get((r.chosen.effect, r.chosen.where), r.chosen)
-        rnd.chosen, rnd.gap_after, rnd.sim_after = chosen[-1], current_gap, sim
-        say(f"added {names} {[e.parameters for e in chosen]}: "
-            f"gap {result.rounds[-len(chosen)].gap_before:.3f} -> {current_gap:.3f}")
-    if current_gap <= settings.noise_gap:
-        say("residual at the noise level" + (": no missing effect" if not twin.effects else ""))
-    result.twin, result.effects = twin, list(twin.effects)
-    result.gap_after, result.sim_after = current_gap, sim
-    result.maps = {"time": localise.time_map(meas, sim0, noise),
-                   "time_after": localise.time_map(meas, sim, noise),
-                   "frequency": localise.frequency_map(meas, sim0, noise),
-                   "frequency_after": localise.frequency_map(meas, sim, noise),
-                   "state": localise.state_map(meas, sim0, noise, result.twin),
-                   "channels_before": localise.channel_gaps(meas, sim0, noise),
-                   "channels_after": localise.channel_gaps(meas, sim, noise)}
-    return result
-
-
-def settings_from_scenario(sc, max_effects: int | None = None):
-    """:class:`Settings` from a scenario's ``discrepancy.*`` keys (and ``--max-effects``).
-
-    Raises
-    ------
-    ScenarioError
-        Naming the key and value that is out of range.
-    """
-    s = Settings()
-    pos = {"max_effects": int, "noise_gap": float, "min_improvement": float,
-           "fit_window_s": float, "n_fit": int, "max_evaluations": int}
-    for key, typ in pos.items():
-        val = sc.get(f"discrepancy.{key}")
-        if val is not None:
-            if not val > 0 or (key == "min_improvement" and not val < 1):
-                raise ScenarioError(f"discrepancy.{key}", val, "must be > 0"
-                                    + (" and < 1" if key == "min_improvement" else ""))
-            setattr(s, key, typ(val))
-    for key, attr in (("fit_timestep_ms", "fit_timestep_s"),
-                      ("final_timestep_ms", "final_timestep_s")):
-        val = sc.get(f"discrepancy.{key}")
-        if val is not None:
-            if not 0 < val <= 1.0:
-                raise ScenarioError(f"discrepancy.{key}", val, "must be in (0, 1] ms")
-            setattr(s, attr, float(val) * 1e-3)
-    if max_effects is not None:
-        if max_effects < 0:
-            raise ScenarioError("--max-effects", max_effects, "must be >= 0")
-        s.max_effects = max_effects
-    return s
+    return drive(CarriageStrategy(meas, settings), meas, twin, settings, log)
 
 
 def run_cli(sc, twin: Twin, measured_path, out_dir, max_effects, log) -> dict:
