@@ -70,7 +70,7 @@ def test_adaptation_corrects_an_amplitude_error_and_stays_bounded():
     fixed = MCSmdController(1, actuator_s=4.8e-3, reference_s=4.8e-3, alpha=0.0)
     err0, kr0 = _actuator(fixed, gain=0.9, duration_s=4.0)
     np.testing.assert_array_equal(kr0, 1.0)
-    assert np.all(fixed.gains[0] == fixed.K_E) and fixed.K_E[0, 0] == 0.0
+    assert np.all(fixed.gain_state[0] == fixed.K_E) and fixed.K_E[0, 0] == 0.0
     ctrl = MCSmdController(1, actuator_s=4.8e-3, reference_s=4.8e-3, alpha=300.0)
     err, kr = _actuator(ctrl, gain=0.9, duration_s=4.0)
     assert err0 > 8.0 and err < 0.5 * err0
@@ -85,7 +85,7 @@ def test_diverging_adaptation_is_clipped_and_reported_never_nan():
         err, kr = _actuator(ctrl, duration_s=1.5)
     assert ctrl.diverged and ctrl.clipped_substeps > 0
     assert np.all(np.isfinite(kr)) and np.isfinite(err)
-    K, KR = ctrl.gains
+    K, KR = ctrl.gain_state
     assert np.all(np.abs(K - ctrl.K_E) <= 0.3 + 1e-12) and np.all(np.abs(KR - ctrl.K_RE) <= 0.3)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -105,8 +105,8 @@ def test_each_actuator_runs_its_own_controller():
         o1 = one.modify(t[k], d[k:k + 1], y[k:k + 1])
         o2 = two.modify(t[k], np.repeat(d[k], 2), np.repeat(y[k], 2))
         np.testing.assert_allclose(o2, o1[0], rtol=0, atol=1e-15)
-    np.testing.assert_allclose(two.gains[1], one.gains[1][0], rtol=1e-12)
-    assert abs(one.gains[1][0] - one.K_RE[0]) > 1e-3  # the gains did adapt
+    np.testing.assert_allclose(two.gain_state[1], one.gain_state[1][0], rtol=1e-12)
+    assert abs(one.gain_state[1][0] - one.K_RE[0]) > 1e-3  # the gains did adapt
 
 
 def test_registry_builds_mcsmd_from_the_compensation_table():

@@ -43,7 +43,7 @@ def simulate_turnaround(work_s, sub_s, sub_step_s):
 
 def test_scheme_names_are_the_integrator_registry():
     assert set(TABLE_6_4) | {"cdm"} == set(INTEGRATORS)
-    assert SUBSTEP_FEEDBACK == {n for n, cls in INTEGRATORS.items() if cls.substep_feedback}
+    assert SUBSTEP_FEEDBACK == {n for n, e in INTEGRATORS.items() if e.factory.substep_feedback}
     for name in INTEGRATORS:
         assert dsp_calibration(name).calibrated == (name != "cdm")
 

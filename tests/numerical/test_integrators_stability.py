@@ -73,9 +73,9 @@ def rho(A: np.ndarray) -> float:
 def test_registry_names_and_flags():
     assert sorted(INTEGRATORS) == sorted(ALL)
     for name in ALL:
-        assert INTEGRATORS[name].name == name
-        assert INTEGRATORS[name].unconditionally_stable == (name in UNCONDITIONAL)
-        assert INTEGRATORS[name].substep_feedback == (name in ("caam", "alpha-method"))
+        assert INTEGRATORS[name].factory.name == name
+        assert INTEGRATORS[name].factory.unconditionally_stable == (name in UNCONDITIONAL)
+        assert INTEGRATORS[name].factory.substep_feedback == (name in ("caam", "alpha-method"))
 
 
 def test_registry_defaults_and_errors():

@@ -6,17 +6,21 @@ Every bad value raises :class:`~vlab.core.errors.ScenarioError` with the key
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 from collections.abc import Iterable, Mapping
+from typing import Any
 
 import numpy as np
 
 from vlab.core.errors import ScenarioError
+from vlab.core.params import param_info
 
 __all__ = [
-    "ALGORITHM_KEYS",
-    "GENERAL_KEYS",
-    "LIMIT_KEYS",
+    "ALGORITHM_KEYS",  # noqa: F822 - module __getattr__
+    "GENERAL_KEYS",  # noqa: F822
+    "LIMIT_KEYS",  # noqa: F822
     "check_known",
     "check_table",
     "flag",
@@ -24,44 +28,66 @@ __all__ = [
     "key",
     "number",
     "per_actuator",
+    "read",
 ]
 
-#: Keys of the ``[compensation]`` table shared by every algorithm.
-GENERAL_KEYS = frozenset({"predictor", "estimator", "delay_ms", "amplitude_factor"})
+@functools.cache
+def _derived() -> tuple[dict[str, frozenset[str]], frozenset[str], frozenset[str]]:
+    """``(ALGORITHM_KEYS, LIMIT_KEYS, GENERAL_KEYS)`` from the registries' parameter dataclasses."""
+    from vlab.compensation.predictors import PREDICTORS
+    from vlab.compensation.registry import ESTIMATORS, OUTER_LOOPS
+    from vlab.compensation.settings import InitialParams, LimitParams
 
-#: Parameters (``compensation.<key>``) of each predictor / estimator.
-ALGORITHM_KEYS: dict[str, frozenset[str]] = {
-    "lsq": frozenset({"lsq_order", "lsq_points"}),
-    "laguerre": frozenset({"laguerre_order", "laguerre_alpha_per_s"}),
-    "darby": frozenset(
-        {"darby_cp_s_per_m", "darby_cv_s_per_m", "amplitude_gain", "amplitude_threshold_mm",
-         "amplitude_sides"}
-    ),
-    "modified-darby": frozenset(
-        {"darby_cv_s_per_m", "darby_gain", "amplitude_gain", "amplitude_threshold_mm",
-         "amplitude_sides"}
-    ),
-    "zero-crossing": frozenset(
-        {"zc_threshold_mm", "zc_hysteresis_mm", "zc_gain", "zc_max_delay_ms"}
-    ),
-    "pre-recorded": frozenset({"record", "record_cutoff_hz", "record_poles"}),
-    "mcsmd": frozenset(
-        {"mcsmd_alpha", "mcsmd_beta_ratio", "mcsmd_order", "mcsmd_actuator_ms",
-         "mcsmd_reference_ms", "mcsmd_zeta", "mcsmd_lead_ms", "mcsmd_gain_limit",
-         "mcsmd_unit_mm"}
-    ),
-}
-#: Limits every adaptive estimator applies to its updates.
-LIMIT_KEYS = frozenset(
-    {
-        "delay_min_ms",
-        "delay_max_ms",
-        "amplitude_min",
-        "amplitude_max",
-        "max_delay_step_ms",
-        "max_amplitude_step",
-    }
-)
+    initial = frozenset(f.name for f in dataclasses.fields(InitialParams))
+    shared = frozenset(f.name for f in dataclasses.fields(LimitParams))
+    algorithm: dict[str, frozenset[str]] = {}
+    for registry in (PREDICTORS, ESTIMATORS, OUTER_LOOPS):
+        for name, entry in registry.items():
+            own = frozenset(p.name for p in entry.parameters()) - shared
+            if own:
+                algorithm[name] = own
+    selectors = frozenset(r.key.removeprefix("compensation.") for r in (PREDICTORS, ESTIMATORS))
+    return algorithm, shared - initial, selectors | initial
+
+
+def __getattr__(name: str):
+    """``ALGORITHM_KEYS`` (parameters of each predictor / estimator / outer loop),
+    ``LIMIT_KEYS`` (limits every adaptive estimator applies) and ``GENERAL_KEYS``
+    (keys shared by every algorithm): derived from the registries on first use."""
+    names = ("ALGORITHM_KEYS", "LIMIT_KEYS", "GENERAL_KEYS")
+    if name in names:
+        return _derived()[names.index(name)]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def read(params: Mapping[str, object], cls: type) -> Any:
+    """The parameters dataclass ``cls`` filled from the ``[compensation]`` table.
+
+    Absent keys take the field's default; numbers are checked against the
+    field's bounds (:func:`number`, :func:`integer` for ``int`` fields and
+    those in ``cls.WHOLE``); fields in ``cls.PER_ACTUATOR`` and names are
+    passed through for the builder to check (:func:`per_actuator`).
+
+    Raises
+    ------
+    ScenarioError
+        ``compensation.<field>`` for a bad value.
+    """
+    whole = getattr(cls, "WHOLE", frozenset())
+    raw = getattr(cls, "PER_ACTUATOR", frozenset())
+    values: dict[str, object] = {}
+    for info in param_info(cls):
+        name = info.name
+        if name not in params:
+            continue
+        if name in raw or info.types == (str,):
+            values[name] = params[name]
+        elif info.types == (int,) or name in whole:
+            values[name] = integer(params, name, info.default, lo=int(info.lo), hi=int(info.hi))
+        else:
+            values[name] = number(params, name, info.default, lo=info.lo, hi=info.hi,
+                                  lo_open=info.lo_open)
+    return cls(**values)
 
 
 def key(name: str) -> str:
@@ -85,8 +111,9 @@ def check_table(params: Mapping[str, object]) -> None:
     Keys of algorithms other than the selected ones are tolerated so that a
     scenario can carry settings for several schemes.
     """
-    known = set(GENERAL_KEYS) | set(LIMIT_KEYS)
-    for names in ALGORITHM_KEYS.values():
+    algorithm, limit_keys, general = _derived()
+    known = set(general) | set(limit_keys)
+    for names in algorithm.values():
         known |= names
     check_known(params, known, "compensation table")
 

@@ -55,11 +55,60 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from scipy.linalg import expm, solve_continuous_lyapunov
 
-__all__ = ["MCSmdController", "actuator_model", "erzberger_gains"]
+from vlab.compensation import _params
+from vlab.compensation.settings import LimitParams, initial_values, limits
+from vlab.core.errors import ScenarioError
+from vlab.core.params import param
+from vlab.core.params import param_info as _param_info
+from vlab.core.protocols import LinearModel, OuterLoop
+from vlab.core.registry import Registry
+
+__all__ = ["DEFAULT_ACTUATOR_MS", "MCSmdController", "MCSmdParams", "OUTER_LOOPS",
+           "actuator_model", "erzberger_gains", "make_mcsmd"]
+
+#: ``compensation.estimator`` name -> outer-loop entry; factory ``(table, n, T, d0)``.
+#: The TOML key is that of the estimators (``compensation.estimator = "mcsmd"``).
+OUTER_LOOPS = Registry("outer loop", key="compensation.estimator", prefix="compensation.",
+                       protocol=OuterLoop)
+
+#: actuator delay of the model (ms) when ``delay_ms`` is not > 0 for every actuator
+#: (docs/actuator-calibration.md: the vlab actuator's low-frequency delay)
+DEFAULT_ACTUATOR_MS = 4.8
+
+
+@dataclass(frozen=True)
+class MCSmdParams(LimitParams):
+    """Parameters of ``mcsmd`` (section 5.2.4); ``delay_ms`` is the actuator delay."""
+
+    PER_ACTUATOR: ClassVar[frozenset[str]] = LimitParams.PER_ACTUATOR | frozenset(
+        {"mcsmd_actuator_ms", "mcsmd_reference_ms", "mcsmd_lead_ms"})
+    WHOLE: ClassVar[frozenset[str]] = frozenset({"mcsmd_order"})
+
+    mcsmd_alpha: float = param(10.0, unit="1/(unit^2 s)", lo=0.0, hi=1e6,
+                               doc="adaptive (integral) weight alpha; 0 keeps the Erzberger gains")
+    mcsmd_beta_ratio: float = param(0.0, lo=0.0, hi=10.0, doc="proportional weight beta / alpha")
+    mcsmd_order: float = param(1, lo=1, hi=2, doc="order of the actuator model (whole 1 or 2)")
+    mcsmd_actuator_ms: float | None = param(
+        None, unit="ms", lo=0.0, hi=100.0, lo_open=True,
+        doc=f"actuator-model delay (default delay_ms if > 0, else {DEFAULT_ACTUATOR_MS:g})")
+    mcsmd_reference_ms: float | None = param(
+        None, unit="ms", lo=0.0, hi=100.0, lo_open=True,
+        doc="reference-model delay (default mcsmd_actuator_ms)")
+    mcsmd_zeta: float = param(0.7, lo=0.0, hi=2.0, lo_open=True,
+                              doc="damping ratio of the second-order models")
+    mcsmd_lead_ms: float = param(0.0, unit="ms", lo=0.0,
+                                 doc="forward-prediction delay handed to the predictor")
+    mcsmd_gain_limit: float = param(0.5, lo=0.0, hi=10.0, lo_open=True,
+                                    doc="largest departure of a gain from its Erzberger value")
+    mcsmd_unit_mm: float = param(7.5, unit="mm", lo=0.0, lo_open=True,
+                                 doc="signal unit of alpha and the gains (1 V of +/-75 mm)")
 
 
 def actuator_model(order: int, delay_s, zeta: float = 0.7, scale_w=None):
@@ -136,7 +185,8 @@ class MCSmdController:
 
     Notes
     -----
-    ``rate == "outer"``: the executive calls :meth:`modify` every sub-step
+    An :class:`~vlab.core.protocols.OuterLoop` (``rate == "outer"``): the
+    executive calls :meth:`modify` every sub-step
     with the command the predictor produced and the last measured actual
     displacement, and sends the returned value to the actuator.
     """
@@ -247,9 +297,17 @@ class MCSmdController:
         return self._amp.copy()
 
     @property
-    def gains(self) -> tuple[np.ndarray, np.ndarray]:
-        """Current gains ``(K, K_R)``: shapes ``(n, order)`` and ``(n,)``."""
+    def gain_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Current gains ``(K, K_R)`` (copies): shapes ``(n, order)`` and ``(n,)``."""
         return self.K.copy(), self.K_R.copy()
+
+    def gains(self) -> Mapping[str, np.ndarray]:
+        """The gain recorded every sub-step: ``{"mcsmd_KR": K_R}`` (a view, copy to keep)."""
+        return {"mcsmd_KR": self.K_R}
+
+    def linear_model(self) -> LinearModel:
+        """Not yet: the controller with frozen gains (for the stability margins)."""
+        raise NotImplementedError("MCSmd linear model not yet implemented")
 
     @property
     def diverged(self) -> bool:
@@ -404,3 +462,44 @@ class MCSmdController:
                 RuntimeWarning,
                 stacklevel=4,
             )
+
+
+@OUTER_LOOPS.register("mcsmd", params=MCSmdParams,
+                      doc="minimal control synthesis with modified demand, section 5.2.4")
+def make_mcsmd(table, n: int, main_step_s: float, d0) -> MCSmdController:
+    """MCSmd from the ``[compensation]`` table: ``delay_ms`` is the actuator delay of its model."""
+    p = _params.read(table, MCSmdParams)
+    lim = limits(p)
+    delay_s, amp = initial_values(p, n, lim)
+    default_ms = delay_s * 1e3 if np.all(delay_s > 0) else DEFAULT_ACTUATOR_MS
+    given = {k: getattr(p, k) for k in ("mcsmd_actuator_ms", "mcsmd_reference_ms")}
+    act = given["mcsmd_actuator_ms"]
+    act_ms = _per_actuator(MCSmdParams, "mcsmd_actuator_ms", default_ms if act is None else act, n)
+    ref = given["mcsmd_reference_ms"]
+    ref_ms = _per_actuator(MCSmdParams, "mcsmd_reference_ms", act_ms if ref is None else ref, n)
+    hi = 100.0
+    if np.any(act_ms > hi) or np.any(ref_ms > hi):
+        bad = "mcsmd_actuator_ms" if np.any(act_ms > hi) else "mcsmd_reference_ms"
+        shown = default_ms if given[bad] is None else given[bad]
+        raise ScenarioError(_params.key(bad), shown, f"must be <= {hi:g} ms")
+    lead_ms = _per_actuator(MCSmdParams, "mcsmd_lead_ms", p.mcsmd_lead_ms, n)
+    return MCSmdController(
+        n,
+        actuator_s=act_ms * 1e-3,
+        reference_s=ref_ms * 1e-3,
+        order=p.mcsmd_order,
+        zeta=p.mcsmd_zeta,
+        alpha=p.mcsmd_alpha,
+        beta_ratio=p.mcsmd_beta_ratio,
+        gain_limit=p.mcsmd_gain_limit,
+        lead_s=lead_ms * 1e-3,
+        amplitude_factor=amp,
+        d0=d0,
+        unit_m=p.mcsmd_unit_mm * 1e-3,
+    )
+
+
+def _per_actuator(cls: type, name: str, value, n: int) -> np.ndarray:
+    """``value`` per actuator, checked against the lower bound of field ``name``."""
+    info = next(i for i in _param_info(cls) if i.name == name)
+    return _params.per_actuator(value, n, name, lo=info.lo, lo_open=info.lo_open)

@@ -23,15 +23,21 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 
 from vlab.compensation import _params
 from vlab.core.errors import ScenarioError
+from vlab.core.params import param
+from vlab.core.protocols import Predictor
+from vlab.core.registry import Registry
 
 __all__ = [
     "PREDICTORS",
+    "LaguerreParams",
+    "LsqParams",
     "ForwardBackPredictor",
     "LinearAccelerationPredictor",
     "LsqPredictor",
@@ -373,44 +379,67 @@ class LinearAccelerationPredictor(_MainStepPredictor):
         return lpa_extrapolate(d0, v_n, a_n, a_nm1, delay_s, T)
 
 
+@dataclass(frozen=True)
+class LsqParams:
+    """Parameters of ``lsq``, Eq. (5.2) (section 5.2.2.2: a 4th-order fit through 12 points)."""
+
+    lsq_order: int = param(4, lo=1, hi=8, doc="order O of the least-squares polynomial")
+    lsq_points: int = param(12, lo=2, hi=64, doc="main-step points of the fit (> lsq_order)")
+
+
+@dataclass(frozen=True)
+class LaguerreParams:
+    """Parameters of ``laguerre``, Eq. (5.4)-(5.6)."""
+
+    laguerre_order: int = param(4, lo=0, hi=12, doc="order of the Laguerre network")
+    laguerre_alpha_per_s: float = param(200.0, unit="1/s", lo=0.0, lo_open=True,
+                                        doc="pole of the Laguerre functions")
+
+
+#: ``compensation.predictor`` name -> entry; factory ``(T, n, d0, table, t)``
+PREDICTORS = Registry("predictor", key="compensation.predictor", prefix="compensation.",
+                      protocol=Predictor)
+
+
+def _plain(name: str, cls: type, doc: str) -> None:
+    PREDICTORS.register(name, lambda main_step_s, n, d0, params, sub_step_s:
+                        cls(main_step_s, n, d0), doc=doc)
+
+
+_plain("none", NoPredictor, "no forward prediction, d_com = d_des / A")
+_plain("poly3", Poly3Predictor, "exact third-order polynomial extrapolation, Eq. (5.1)")
+
+
+@PREDICTORS.register("lsq", params=LsqParams, doc="least-squares polynomial, Eq. (5.2)")
+def _lsq_factory(main_step_s, n, d0, params, sub_step_s):
+    p = _params.read(params, LsqParams)
+    return LsqPredictor(main_step_s, n, d0, order=p.lsq_order, points=p.lsq_points)
+
+
+_plain("lpa", LinearAccelerationPredictor, "linearly predicted acceleration, Eq. (5.3)")
+
+
+@PREDICTORS.register("laguerre", params=LaguerreParams,
+                     doc="Laguerre-network extrapolation, Eq. (5.4)-(5.6)")
 def _laguerre_factory(main_step_s, n, d0, params, sub_step_s):
     from vlab.compensation.laguerre import LaguerrePredictor
 
     if sub_step_s is None:
         raise ScenarioError("sub_step_ms", None, "the laguerre predictor needs the sub-step")
-    return LaguerrePredictor(
-        main_step_s,
-        sub_step_s,
-        n,
-        d0,
-        order=_params.integer(params, "laguerre_order", 4, lo=0, hi=12),
-        alpha_per_s=_params.number(params, "laguerre_alpha_per_s", 200.0, lo=0.0, lo_open=True),
+    p = _params.read(params, LaguerreParams)
+    return LaguerrePredictor(main_step_s, sub_step_s, n, d0, order=p.laguerre_order,
+                             alpha_per_s=p.laguerre_alpha_per_s)
+
+
+# section 2.3.2 (Darby et al. 2001): forward by whole steps, back-interpolate
+for _name, _order in (("poly3-fb", 1), ("poly3-fb2", 2)):
+    PREDICTORS.register(
+        _name,
+        lambda main_step_s, n, d0, params, sub_step_s, _o=_order:
+        ForwardBackPredictor(main_step_s, n, d0, order=_o),
+        doc=f"forward by whole steps, back-interpolate with degree {_order}, section 2.3.2",
     )
-
-
-def _lsq_factory(main_step_s, n, d0, params, sub_step_s):
-    order = _params.integer(params, "lsq_order", 4, lo=1, hi=8)
-    points = _params.integer(params, "lsq_points", 12, lo=2, hi=64)
-    return LsqPredictor(main_step_s, n, d0, order=order, points=points)
-
-
-def _plain(cls):
-    return lambda main_step_s, n, d0, params, sub_step_s: cls(main_step_s, n, d0)
-
-
-#: ``compensation.predictor`` name -> factory ``(T, n, d0, params, t)``.
-PREDICTORS = {
-    "none": _plain(NoPredictor),
-    "poly3": _plain(Poly3Predictor),
-    "lsq": _lsq_factory,
-    "lpa": _plain(LinearAccelerationPredictor),
-    "laguerre": _laguerre_factory,
-    # section 2.3.2 (Darby et al. 2001): forward by whole steps, back-interpolate
-    "poly3-fb": lambda main_step_s, n, d0, params, sub_step_s: ForwardBackPredictor(
-        main_step_s, n, d0, order=1),
-    "poly3-fb2": lambda main_step_s, n, d0, params, sub_step_s: ForwardBackPredictor(
-        main_step_s, n, d0, order=2),
-}
+del _name, _order
 
 
 def make_predictor(
@@ -444,10 +473,8 @@ def make_predictor(
     """
     params = {} if params is None else params
     _params.check_table(params)
-    try:
-        factory = PREDICTORS[name]
-    except (KeyError, TypeError):
+    if name not in PREDICTORS:
         raise ScenarioError(
             "compensation.predictor", name, f"unknown predictor; choose one of {sorted(PREDICTORS)}"
-        ) from None
-    return factory(main_step_s, n, d0, params, sub_step_s)
+        )
+    return PREDICTORS[name].factory(main_step_s, n, d0, params, sub_step_s)

@@ -1,13 +1,19 @@
-"""Registry of the delay / amplitude estimators: :func:`make_estimator` (section 5.2.3).
+"""Registries of the delay / amplitude estimators and the outer loops (section 5.2.3-5.2.4).
 
-Reads the ``[compensation]`` table, validates every value (bad input raises
-:class:`~vlab.core.errors.ScenarioError` naming ``compensation.<key>``) and
-builds the estimator of :mod:`vlab.compensation.estimators`.
+Both are chosen by ``compensation.estimator``: the estimators of
+:mod:`vlab.compensation.estimators` (:data:`ESTIMATORS`, protocol
+:class:`~vlab.core.protocols.Estimator`) and the outer-loop controllers
+(:data:`OUTER_LOOPS`, protocol :class:`~vlab.core.protocols.OuterLoop`:
+MCSmd, :mod:`vlab.compensation.mcsmd`).  Each entry's parameters dataclass
+names its ``compensation.<field>`` keys (default, unit, bounds, doc); bad
+input raises :class:`~vlab.core.errors.ScenarioError` naming the key.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -15,101 +21,174 @@ from vlab.compensation import _params
 from vlab.compensation.estimators import (
     ConstantEstimator,
     DarbyEstimator,
-    Limits,
     ModifiedDarbyEstimator,
     PreRecordedEstimator,
     ZeroCrossingEstimator,
 )
-from vlab.compensation.mcsmd import MCSmdController
+from vlab.compensation.mcsmd import OUTER_LOOPS
+from vlab.compensation.settings import LimitParams, initial_values, limits
 from vlab.core.errors import ScenarioError
+from vlab.core.params import param
+from vlab.core.protocols import Estimator
+from vlab.core.registry import Registry
 
-__all__ = ["ESTIMATORS", "make_estimator"]
+__all__ = [
+    "ESTIMATORS",
+    "OUTER_LOOPS",
+    "DarbyParams",
+    "ModifiedDarbyParams",
+    "PreRecordedParams",
+    "ZeroCrossingParams",
+    "make_estimator",
+    "make_outer_loop",
+]
 
-
-def _limits(params: Mapping[str, object], *, step_ms: float, amp_step: float) -> Limits:
-    num = _params.number
-    dmin = num(params, "delay_min_ms", 0.0, lo=0.0)
-    dmax = num(params, "delay_max_ms", 50.0, lo=0.0)
-    if dmax < dmin:
-        raise ScenarioError(_params.key("delay_max_ms"), dmax, f"must be >= delay_min_ms {dmin:g}")
-    amin = num(params, "amplitude_min", 0.5, lo=0.0, lo_open=True)
-    amax = num(params, "amplitude_max", 2.0, lo=0.0, lo_open=True)
-    if amax < amin:
-        raise ScenarioError(
-            _params.key("amplitude_max"), amax, f"must be >= amplitude_min {amin:g}"
-        )
-    return Limits(
-        delay_min_s=dmin * 1e-3,
-        delay_max_s=dmax * 1e-3,
-        amplitude_min=amin,
-        amplitude_max=amax,
-        max_delay_step_s=num(params, "max_delay_step_ms", step_ms, lo=0.0) * 1e-3,
-        max_amplitude_step=num(params, "max_amplitude_step", amp_step, lo=0.0),
-    )
+#: ``compensation.estimator`` name -> estimator entry; factory ``(table, n, T, d0, record)``
+ESTIMATORS = Registry("estimator", key="compensation.estimator", prefix="compensation.",
+                      protocol=Estimator)
 
 
-def _initial(params, n: int, lim: Limits) -> tuple[np.ndarray, np.ndarray]:
-    delay_s = _params.per_actuator(params.get("delay_ms", 0.0), n, "delay_ms", lo=0.0,
-                                   lo_open=False) * 1e-3
-    amp = _params.per_actuator(params.get("amplitude_factor", 1.0), n, "amplitude_factor",
-                               lo=0.0, lo_open=True)
-    if np.any(delay_s < lim.delay_min_s - 1e-15) or np.any(delay_s > lim.delay_max_s + 1e-15):
-        raise ScenarioError(
-            _params.key("delay_ms"), params.get("delay_ms", 0.0),
-            f"outside [delay_min_ms, delay_max_ms] = "
-            f"[{lim.delay_min_s * 1e3:g}, {lim.delay_max_s * 1e3:g}]",
-        )
-    if np.any(amp < lim.amplitude_min) or np.any(amp > lim.amplitude_max):
-        raise ScenarioError(
-            _params.key("amplitude_factor"), params.get("amplitude_factor", 1.0),
-            f"outside [amplitude_min, amplitude_max] = [{lim.amplitude_min:g}, "
-            f"{lim.amplitude_max:g}]",
-        )
-    return delay_s, amp
+@dataclass(frozen=True)
+class _DarbyCommon(LimitParams):
+    """Amplitude settings of both Darby schemes (Eq. 5.7-5.9)."""
+
+    WHOLE: ClassVar[frozenset[str]] = frozenset({"amplitude_sides"})
+
+    darby_cv_s_per_m: float = param(20.0, unit="s/m", lo=0.0, lo_open=True,
+                                    doc="velocity gain of the delay update")
+    amplitude_gain: float = param(0.5, lo=0.0, hi=1.0, doc="gain of the amplitude update")
+    amplitude_threshold_mm: float = param(0.5, unit="mm", lo=0.0,
+                                          doc="smallest peak that updates the amplitude")
+    amplitude_sides: float = param(1, lo=1, hi=2,
+                                   doc="peaks used per cycle (whole number 1 or 2)")
 
 
-def _darby_kw(params, d0) -> dict:
+@dataclass(frozen=True)
+class DarbyParams(_DarbyCommon):
+    """Parameters of ``darby`` (Eq. 5.7)."""
+
+    darby_cp_s_per_m: float = param(0.5, unit="s/m", lo=0.0, lo_open=True,
+                                    doc="position gain of the delay update")
+
+
+@dataclass(frozen=True)
+class ModifiedDarbyParams(_DarbyCommon):
+    """Parameters of ``modified-darby`` (Eq. 5.8/5.9)."""
+
+    darby_gain: float = param(0.5, lo=0.0, hi=1.0, lo_open=True,
+                              doc="share of the measured delay error applied per update")
+
+
+@dataclass(frozen=True)
+class ZeroCrossingParams(LimitParams):
+    """Parameters of ``zero-crossing`` (section 5.2.3): updates once per crossing."""
+
+    max_delay_step_ms: float = param(5.0, unit="ms", lo=0.0,
+                                     doc="largest delay change per update (per crossing)")
+    max_amplitude_step: float = param(0.05, lo=0.0,
+                                      doc="largest amplitude-factor change per crossing")
+    zc_threshold_mm: float = param(0.0, unit="mm", doc="crossing level about d0")
+    zc_hysteresis_mm: float = param(0.05, unit="mm", lo=0.0, doc="crossing hysteresis")
+    zc_gain: float = param(1.0, lo=0.0, hi=1.0, lo_open=True,
+                           doc="share of the measured delay applied per crossing")
+    zc_max_delay_ms: float = param(100.0, unit="ms", lo=0.0, lo_open=True,
+                                   doc="longest time a crossing is waited for")
+
+
+@dataclass(frozen=True)
+class PreRecordedParams(LimitParams):
+    """Parameters of ``pre-recorded`` (section 5.2.3): a previous run's estimates."""
+
+    record: str | None = param(None, doc="pre-recorded history file (.npz from a previous run)")
+    record_cutoff_hz: float = param(5.0, unit="Hz", lo=0.0, lo_open=True,
+                                    doc="cut-off of the zero-phase smoothing filter")
+    record_poles: int = param(4, lo=1, hi=10, doc="poles of the smoothing filter")
+
+
+def _start(table: Mapping[str, object], cls: type, n: int):
+    """Checked settings, limits and initial values ``(p, lim, delay_s, amp)``."""
+    p = _params.read(table, cls)
+    lim = limits(p)
+    delay_s, amp = initial_values(p, n, lim)
+    return p, lim, delay_s, amp
+
+
+def _darby_kw(p: _DarbyCommon, d0) -> dict:
     return {
-        "cv_s_per_m": _params.number(params, "darby_cv_s_per_m", 20.0, lo=0.0, lo_open=True),
-        "amplitude_gain": _params.number(params, "amplitude_gain", 0.5, lo=0.0, hi=1.0),
-        "amplitude_threshold_m": _params.number(params, "amplitude_threshold_mm", 0.5, lo=0.0)
-        * 1e-3,
-        "amplitude_sides": _params.integer(params, "amplitude_sides", 1, lo=1, hi=2),
+        "cv_s_per_m": p.darby_cv_s_per_m,
+        "amplitude_gain": p.amplitude_gain,
+        "amplitude_threshold_m": p.amplitude_threshold_mm * 1e-3,
+        "amplitude_sides": p.amplitude_sides,
         "d0": d0,
     }
 
 
-def _mcsmd(params, n: int, delay_s, amp, d0) -> MCSmdController:
-    """MCSmd (section 5.2.4): ``delay_ms`` is the actuator delay its model is built from."""
-    num = _params.number
-    default_ms = delay_s * 1e3 if np.all(delay_s > 0) else 4.8
-    act_ms = _params.per_actuator(params.get("mcsmd_actuator_ms", default_ms), n,
-                                  "mcsmd_actuator_ms", lo=0.0, lo_open=True)
-    ref_ms = _params.per_actuator(params.get("mcsmd_reference_ms", act_ms), n,
-                                  "mcsmd_reference_ms", lo=0.0, lo_open=True)
-    if np.any(act_ms > 100.0) or np.any(ref_ms > 100.0):
-        bad = "mcsmd_actuator_ms" if np.any(act_ms > 100.0) else "mcsmd_reference_ms"
-        raise ScenarioError(_params.key(bad), params.get(bad, default_ms), "must be <= 100 ms")
-    lead_ms = _params.per_actuator(params.get("mcsmd_lead_ms", 0.0), n, "mcsmd_lead_ms",
-                                   lo=0.0, lo_open=False)
-    return MCSmdController(
-        n,
-        actuator_s=act_ms * 1e-3,
-        reference_s=ref_ms * 1e-3,
-        order=_params.integer(params, "mcsmd_order", 1, lo=1, hi=2),
-        zeta=num(params, "mcsmd_zeta", 0.7, lo=0.0, hi=2.0, lo_open=True),
-        alpha=num(params, "mcsmd_alpha", 10.0, lo=0.0, hi=1e6),
-        beta_ratio=num(params, "mcsmd_beta_ratio", 0.0, lo=0.0, hi=10.0),
-        gain_limit=num(params, "mcsmd_gain_limit", 0.5, lo=0.0, hi=10.0, lo_open=True),
-        lead_s=lead_ms * 1e-3,
-        amplitude_factor=amp,
-        d0=d0,
-        unit_m=num(params, "mcsmd_unit_mm", 7.5, lo=0.0, lo_open=True) * 1e-3,
+@ESTIMATORS.register("constant", params=LimitParams, doc="constant delay and amplitude")
+def _constant(table, n, main_step_s, d0, record):
+    _, lim, delay_s, amp = _start(table, LimitParams, n)
+    return ConstantEstimator(n, delay_s, amp, lim)
+
+
+@ESTIMATORS.register("darby", params=DarbyParams, doc="Darby et al. adaptive delay, Eq. (5.7)")
+def _darby(table, n, main_step_s, d0, record):
+    p, lim, delay_s, amp = _start(table, DarbyParams, n)
+    return DarbyEstimator(main_step_s, n, delay_s, amp, cp_s_per_m=p.darby_cp_s_per_m,
+                          limits=lim, **_darby_kw(p, d0))
+
+
+@ESTIMATORS.register("modified-darby", params=ModifiedDarbyParams,
+                     doc="modified Darby delay update, Eq. (5.8)/(5.9)")
+def _modified_darby(table, n, main_step_s, d0, record):
+    p, lim, delay_s, amp = _start(table, ModifiedDarbyParams, n)
+    return ModifiedDarbyEstimator(main_step_s, n, delay_s, amp, gain=p.darby_gain, limits=lim,
+                                  **_darby_kw(p, d0))
+
+
+@ESTIMATORS.register("zero-crossing", params=ZeroCrossingParams,
+                     doc="delay from the zero crossings, section 5.2.3")
+def _zero_crossing(table, n, main_step_s, d0, record):
+    p, lim, delay_s, amp = _start(table, ZeroCrossingParams, n)
+    return ZeroCrossingEstimator(
+        n, delay_s, amp,
+        threshold_m=d0 + p.zc_threshold_mm * 1e-3,
+        hysteresis_m=p.zc_hysteresis_mm * 1e-3,
+        gain=p.zc_gain,
+        max_delay_s=p.zc_max_delay_ms * 1e-3,
+        limits=lim,
     )
 
 
-#: ``compensation.estimator`` names; ``mcsmd`` is the outer-loop controller (section 5.2.4).
-ESTIMATORS = ("constant", "darby", "modified-darby", "zero-crossing", "pre-recorded", "mcsmd")
+@ESTIMATORS.register("pre-recorded", params=PreRecordedParams,
+                     doc="estimates replayed from a previous run, section 5.2.3")
+def _pre_recorded(table, n, main_step_s, d0, record):
+    p, lim, _, _ = _start(table, PreRecordedParams, n)
+    kw = {"cutoff_hz": p.record_cutoff_hz, "poles": p.record_poles, "limits": lim}
+    if record is not None:
+        try:
+            arrays = record["time_s"], record["delay_s"], record["amplitude_factor"]
+        except (KeyError, TypeError):
+            raise ScenarioError(
+                _params.key("record"), type(record).__name__,
+                "needs time_s, delay_s, amplitude_factor",
+            ) from None
+        return PreRecordedEstimator(n, *arrays, **kw)
+    path = p.record
+    if not isinstance(path, str) or not path:
+        raise ScenarioError(
+            _params.key("record"), path, "pre-recorded needs the path of an .npz record"
+        )
+    return PreRecordedEstimator.from_file(path, n, **kw)
+
+
+def _prepare(name, params, n_actuators, d0):
+    if name not in ESTIMATORS and name not in OUTER_LOOPS:
+        raise ScenarioError("compensation.estimator", name,
+                            f"unknown estimator; choose one of {[*ESTIMATORS, *OUTER_LOOPS]}")
+    params = {} if params is None else dict(params)
+    _params.check_table(params)
+    n = int(n_actuators)
+    d0 = np.zeros(n) if d0 is None else np.broadcast_to(np.asarray(d0, float), (n,)).copy()
+    return params, n, d0
 
 
 def make_estimator(
@@ -120,20 +199,19 @@ def make_estimator(
     *,
     d0=None,
     record: Mapping[str, np.ndarray] | None = None,
-):
-    """Build the estimator called ``name`` (``compensation.estimator``).
+) -> Any:
+    """Build the estimator (or outer loop) called ``name`` (``compensation.estimator``).
 
     Parameters
     ----------
     name : str
-        One of :data:`ESTIMATORS`.
+        One of :data:`ESTIMATORS` or :data:`OUTER_LOOPS` (``mcsmd``, built
+        by :func:`make_outer_loop`).
     params : mapping or None
         The ``[compensation]`` table: ``delay_ms`` and ``amplitude_factor``
         (initial or constant values, scalar or one per actuator), the limits
-        ``delay_min_ms`` (0), ``delay_max_ms`` (50), ``amplitude_min`` (0.5),
-        ``amplitude_max`` (2), ``max_delay_step_ms`` (1 per main step, 5 per
-        crossing), ``max_amplitude_step`` (0.01 per main step, 0.05 per
-        crossing), and each scheme's own keys (see ``docs/compensation.md``).
+        of :class:`~vlab.compensation.settings.LimitParams` and each scheme's
+        own keys (its parameters dataclass; see ``docs/compensation.md``).
     n_actuators : int
         Number of actuators (interface DOFs).
     main_step_s : float
@@ -149,58 +227,20 @@ def make_estimator(
     ScenarioError
         ``compensation.<key>`` for an unknown name or a bad value.
     """
-    params = {} if params is None else dict(params)
-    _params.check_table(params)
-    n = int(n_actuators)
-    d0 = np.zeros(n) if d0 is None else np.broadcast_to(np.asarray(d0, float), (n,)).copy()
-    num = _params.number
-    if name == "zero-crossing":
-        lim = _limits(params, step_ms=5.0, amp_step=0.05)
-    else:
-        lim = _limits(params, step_ms=1.0, amp_step=0.01)
-    delay_s, amp = _initial(params, n, lim)
-    if name == "constant":
-        return ConstantEstimator(n, delay_s, amp, lim)
-    if name == "darby":
-        cp = num(params, "darby_cp_s_per_m", 0.5, lo=0.0, lo_open=True)
-        return DarbyEstimator(main_step_s, n, delay_s, amp, cp_s_per_m=cp, limits=lim,
-                              **_darby_kw(params, d0))
-    if name == "modified-darby":
-        g = num(params, "darby_gain", 0.5, lo=0.0, hi=1.0, lo_open=True)
-        return ModifiedDarbyEstimator(main_step_s, n, delay_s, amp, gain=g, limits=lim,
-                                      **_darby_kw(params, d0))
-    if name == "zero-crossing":
-        return ZeroCrossingEstimator(
-            n, delay_s, amp,
-            threshold_m=d0 + num(params, "zc_threshold_mm", 0.0) * 1e-3,
-            hysteresis_m=num(params, "zc_hysteresis_mm", 0.05, lo=0.0) * 1e-3,
-            gain=num(params, "zc_gain", 1.0, lo=0.0, hi=1.0, lo_open=True),
-            max_delay_s=num(params, "zc_max_delay_ms", 100.0, lo=0.0, lo_open=True) * 1e-3,
-            limits=lim,
-        )
-    if name == "pre-recorded":
-        kw = {
-            "cutoff_hz": num(params, "record_cutoff_hz", 5.0, lo=0.0, lo_open=True),
-            "poles": _params.integer(params, "record_poles", 4, lo=1, hi=10),
-            "limits": lim,
-        }
-        if record is not None:
-            try:
-                arrays = record["time_s"], record["delay_s"], record["amplitude_factor"]
-            except (KeyError, TypeError):
-                raise ScenarioError(
-                    _params.key("record"), type(record).__name__,
-                    "needs time_s, delay_s, amplitude_factor",
-                ) from None
-            return PreRecordedEstimator(n, *arrays, **kw)
-        path = params.get("record")
-        if not isinstance(path, str) or not path:
-            raise ScenarioError(
-                _params.key("record"), path, "pre-recorded needs the path of an .npz record"
-            )
-        return PreRecordedEstimator.from_file(path, n, **kw)
-    if name == "mcsmd":
-        return _mcsmd(params, n, delay_s, amp, d0)
-    raise ScenarioError(
-        "compensation.estimator", name, f"unknown estimator; choose one of {list(ESTIMATORS)}"
-    )
+    if name in OUTER_LOOPS:
+        return make_outer_loop(name, params, n_actuators, main_step_s, d0=d0)
+    table, n, d0 = _prepare(name, params, n_actuators, d0)
+    return ESTIMATORS[name].factory(table, n, main_step_s, d0, record)
+
+
+def make_outer_loop(name: str, params: Mapping[str, object] | None, n_actuators: int,
+                    main_step_s: float, *, d0=None) -> Any:
+    """Build the outer loop called ``name`` (:data:`OUTER_LOOPS`, section 5.2.4).
+
+    Parameters and errors as :func:`make_estimator`.
+    """
+    table, n, d0 = _prepare(name, params, n_actuators, d0)
+    if name not in OUTER_LOOPS:
+        raise ScenarioError("compensation.estimator", name,
+                            f"not an outer loop; choose one of {list(OUTER_LOOPS)}")
+    return OUTER_LOOPS[name].factory(table, n, main_step_s, d0)

@@ -31,16 +31,17 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from vlab.compensation.predictors import make_predictor, poly3_extrapolate
-from vlab.compensation.registry import make_estimator
+from vlab.compensation.registry import OUTER_LOOPS, make_estimator, make_outer_loop
 from vlab.core.clocks import Clocks
 from vlab.core.errors import ScenarioError, TestAborted
-from vlab.hybrid.generator import make_generator
+from vlab.core.protocols import Estimator, Integrator, OuterLoop, Plant, Predictor
+from vlab.hybrid.generator import SubstepGenerator, make_generator
 from vlab.hybrid.taskcost import COST_MODELS, DSPCost, MeasuredCost, TaskCost, make_task_cost
-from vlab.numerical.integrators.base import RTSIntegrator
 
 __all__ = ["Compensation", "HybridExecutive", "RunResult", "SafetyLimits", "TaskSettings"]
 
@@ -150,11 +151,12 @@ class TaskSettings:
 
     def cost(self, sub_step_s: float, main_step_s: float) -> TaskCost:
         """The cost model for the clocks ``t``, ``T`` (s); ScenarioError naming a bad key."""
-        kind = "none" if self.cost_model == "zero" else self.cost_model
+        kind = COST_MODELS[self.cost_model].name if self.cost_model in COST_MODELS else (
+            self.cost_model)
         params: dict = {"scale": self.cost_scale, "sub_step_s": sub_step_s}
         params["main_step_s"] = main_step_s
         if self.substep_extra_s is not None:
-            if COST_MODELS.get(kind) is not DSPCost and kind in COST_MODELS:
+            if kind in COST_MODELS and COST_MODELS[kind].factory is not DSPCost:
                 raise ScenarioError(
                     "tasks.substep_extra_us",
                     self.substep_extra_s * 1e6,
@@ -223,9 +225,9 @@ class HybridExecutive:
 
     Parameters
     ----------
-    integrator : RTSIntegrator
+    integrator : Integrator
         Numerical substructure integrator (already built for ``clocks``).
-    plant : object
+    plant : Plant
         Plant with ``reset``, ``command``, ``advance``, ``measure``.
     clocks : Clocks
         Main step and sub-step.
@@ -251,8 +253,8 @@ class HybridExecutive:
 
     def __init__(
         self,
-        integrator: RTSIntegrator,
-        plant,
+        integrator: Integrator,
+        plant: Plant,
         clocks: Clocks,
         external_force: ExternalForce | None = None,
         compensation: Compensation | None = None,
@@ -285,13 +287,25 @@ class HybridExecutive:
         if isinstance(self.cost, DSPCost):
             self.cost.timing(integrator.name, n)
         # check the compensation names and parameters now (bad input before any run)
-        n_if = self.model.n_interface
-        make_predictor(self.comp.predictor, clocks.main_step_s, n_if, np.zeros(n_if),
-                       params=self.comp.table(), sub_step_s=clocks.sub_step_s)
-        make_estimator(self.comp.estimator, self.comp.table(), n_if, clocks.main_step_s)
+        self._compensators(np.zeros(self.model.n_interface))
+
+    def _compensators(self, d0: np.ndarray) -> tuple[Predictor, Estimator | OuterLoop,
+                                                      OuterLoop | None]:
+        """Predictor, estimate source and outer loop (``None`` unless ``compensation.estimator``
+        names one, MCSmd: it then gives the delay and amplitude factor too), at ``d0`` (m)."""
+        T, t, n_if = self.clocks.main_step_s, self.clocks.sub_step_s, self.model.n_interface
+        table = self.comp.table()
+        pred = make_predictor(self.comp.predictor, T, n_if, d0, params=table, sub_step_s=t)
+        if self.comp.estimator in OUTER_LOOPS:  # section 5.2.4
+            outer = make_outer_loop(self.comp.estimator, table, n_if, T, d0=d0)
+            return pred, outer, outer
+        return pred, make_estimator(self.comp.estimator, table, n_if, T, d0=d0), None
 
     def run(self, duration_s: float, progress: Callable[[float], None] | None = None) -> RunResult:
-        """Run for ``duration_s`` seconds of experiment time.
+        """Run for ``duration_s`` seconds of experiment time: the two-rate loop of section 6.2.
+
+        Every main step: the main-step task (:meth:`_main_step_task`), then the
+        ``p`` sub-step tasks (:meth:`_substep_task`).
 
         Parameters
         ----------
@@ -303,208 +317,310 @@ class HybridExecutive:
         """
         if not math.isfinite(duration_s) or duration_s <= 0:
             raise ScenarioError("duration_s", duration_s, "must be > 0 s")
-        T, t, p = self.clocks.main_step_s, self.clocks.sub_step_s, self.clocks.substeps_per_main
+        T, p = self.clocks.main_step_s, self.clocks.substeps_per_main
         N = self.clocks.main_steps_for(duration_s)
         if N < 1:
             raise ScenarioError(
                 "duration_s", duration_s, f"shorter than one main step ({T * 1e3:g} ms)"
             )
-        model, integ, plant = self.model, self.integ, self.plant
-        iface = list(model.interface_dofs)
-        n_if = len(iface)
-        fb = integ.substep_feedback
-
-        F0 = self.external_force(0.0)
-        plant.reset(np.zeros(n_if))
-        y = plant.measure()
-        integ.start(F0=F0, f0_if=y.force_N)
-        d_des0 = integ.d[iface]
-        table = self.comp.table()
-        pred = make_predictor(self.comp.predictor, T, n_if, d_des0, params=table, sub_step_s=t)
-        est = make_estimator(self.comp.estimator, table, n_if, T, d0=d_des0)
-        est_main, est_sub = est.rate == "main", est.rate == "sub"
-        outer = est.modify if est.rate == "outer" else None  # MCSmd (section 5.2.4)
-        gain_kr = np.zeros((N * p, n_if)) if outer is not None else None
-        ts = self.tasks
-        gen = make_generator(ts.generator, T, t, d_des0, decay_substeps=ts.decay_substeps)
-        gen_des = make_generator(ts.generator, T, t, d_des0, decay_substeps=ts.decay_substeps)
-        delay = np.broadcast_to(np.asarray(est.delay_s, float), (n_if,)).copy()
-        amp = np.broadcast_to(np.asarray(est.amplitude_factor, float), (n_if,)).copy()
-        d_des_now = d_des0.copy()  # desired output at the current main point
-        # sub-step compensation for the feedback schemes (section 6.3.5): poly3 over
-        # four sub-step values spaced by one main step, including the latest
-        sub_hist = np.repeat(d_des0[None, :], 3 * p + 1, axis=0)
-        # task timing (section 6.2.1): latency L and turnaround of every main step
-        cost, scheme, n_dof = self.cost, integ.name, model.n_dof
-        measured = isinstance(cost, MeasuredCost)
-        # CPU time of this thread for the measured model; the cheaper wall clock
-        # otherwise (then the times are only reported)
-        clock = self.cpu_clock if measured else time.perf_counter
-        tm = cost.timing(scheme, n_dof)  # constant for "none" and "dsp"
-        L, turn_s = tm.latency_substeps, tm.turnaround_s
-
-        n_sub = N * p
-        rec = {k: np.zeros((n_sub, n_if))
-               for k in ("d_des", "d_com", "d_act", "force", "delay", "amp")}
-        time_s = np.zeros(n_sub)
-        main_d = np.zeros((N + 1, model.n_dof))
-        main_d[0] = integ.d
-        extrap = np.zeros(N, dtype=int)
-        turn_us = np.zeros(N)
-        main_us = np.zeros(N)
-        cpu_main = 0.0
-        cpu_sub = 0.0
-        s_prev = 0.0  # mean sub-step CPU time of the previous main step (s)
-        status, reason, t_abort = "completed", None, None
-        f_end = y.force_N
-        d_prev_sub = y.disp_m
-        y_last = y
-        i = 0
-        check_stroke, stroke = self.safety.check_stroke, self.safety.stroke_m
-        # live view for progress(t), filled in place: sub-step rows [:round(t / t_sub)]
-        self.partial = {"time_s": time_s, "main_disp_m": main_d, **rec}
+        st = self._set_up(N)
+        substep = self._substep_task
         wall0 = time.perf_counter()
         next_progress = 1.0
         try:
-            if tm.overrun is not None:
-                raise TestAborted(tm.overrun, 0.0)
+            if st.timing.overrun is not None:
+                raise TestAborted(st.timing.overrun, 0.0)
             for n in range(N):
-                c0 = clock()
-                if n > 0:
-                    v_eff = (y_last.disp_m - d_prev_sub) / t  # Eq. (6.7)
-                    integ.complete(f_end, y_last.disp_m, v_eff)
-                    main_d[n] = integ.d
-                    if (
-                        not np.all(np.isfinite(integ.d))
-                        or np.max(np.abs(integ.d)) > self.safety.max_displacement_m
-                    ):
-                        k = int(np.nanargmax(np.abs(np.nan_to_num(integ.d, nan=np.inf))))
-                        raise TestAborted(
-                            f"numerical response diverged: {model.dof_names[k]} displacement "
-                            f"{integ.d[k]:.3g} m beyond {self.safety.max_displacement_m:g} m",
-                            n * T,
-                        )
-                t_next = (n + 1) * T
-                d_target = integ.target(self.external_force(t_next))
-                d_des_next = d_target[iface]
-                if est_main:  # performance estimate at the main point (section 5.2.3)
-                    delay, amp = est.update(n * T, d_des_now, y_last.disp_m, d_des_next)
-                d_des_now = d_des_next
-                if not fb:  # the main-step result, handed over at sub-step L + 1
-                    d_com_next = pred.command(d_des_next, delay, amp)
-                w = clock() - c0
-                cpu_main += w
-                if measured:
-                    tm = cost.timing(scheme, n_dof, w, s_prev)
-                    if tm.overrun is not None:
-                        raise TestAborted(tm.overrun, n * T)
-                    L, turn_s = tm.latency_substeps, tm.turnaround_s
-                main_us[n] = 1e6 * w
-                turn_us[n] = 1e6 * turn_s
-                extrap[n] = L
-                f_prev = f_end
-                cpu_step = 0.0
+                self._main_step_task(st, n)
+                st.cpu_step = 0.0
                 for k in range(1, p + 1):
-                    tk = n * T + k * t
-                    c1 = clock()
-                    if fb:
-                        dk = integ.substep_target(k, f_prev)[iface]
-                        sub_hist = np.roll(sub_hist, -1, axis=0)
-                        sub_hist[-1] = dk
-                        d_des_k = dk
-                        if np.any(delay > 0):
-                            c = poly3_extrapolate(sub_hist[::p], delay / T) / amp
-                        else:
-                            c = dk / amp
-                    else:
-                        if k == L + 1:  # the result arrives (sub-steps 1..L extrapolated)
-                            gen.push(t_next, d_com_next)
-                            gen_des.push(t_next, d_des_next)
-                        c = pred.substep(gen.next(tk), delay, amp)
-                        d_des_k = gen_des.next(tk)
-                    if outer is not None:  # outer-loop controller on the measured output
-                        c = outer(tk, c, y_last.disp_m)
-                        gain_kr[i] = est.K_R
-                    cpu_step += clock() - c1
-                    d_prev_sub = y_last.disp_m
-                    plant.command(c)
-                    plant.advance()
-                    y_last = plant.measure()
-                    f_prev = y_last.force_N
-                    time_s[i] = tk
-                    rec["d_des"][i] = d_des_k
-                    rec["d_com"][i] = c
-                    rec["d_act"][i] = y_last.disp_m
-                    rec["force"][i] = y_last.force_N
-                    if est_sub:  # sub-step estimators (zero-crossing, pre-recorded)
-                        delay, amp = est.update(tk, d_des_k, y_last.disp_m)
-                    rec["delay"][i] = delay
-                    rec["amp"][i] = amp
-                    i += 1
-                    # one reduction per check; NaN fails "<=" and is caught below
-                    if check_stroke and not np.abs(y_last.disp_m).max() <= stroke:
-                        d_abs = np.abs(y_last.disp_m)
-                        if np.all(np.isfinite(d_abs)):
-                            j = int(np.argmax(d_abs))
-                            raise TestAborted(
-                                f"actuator act{j + 1} stroke limit "
-                                f"+/-{stroke * 1e3:g} mm reached",
-                                tk,
-                            )
-                    if not math.isfinite(y_last.force_N.sum() + c.sum() + y_last.disp_m.sum()):
-                        raise TestAborted("non-finite interface signal", tk)
-                cpu_sub += cpu_step
-                s_prev = cpu_step / p
-                if not fb:  # what the generator actually extrapolated (= L)
-                    extrap[n] = gen.late_substeps
-                f_end = y_last.force_N
-                if progress is not None and t_next >= next_progress:
-                    progress(t_next)
+                    substep(st, n, k)
+                self._end_main_step(st)
+                if progress is not None and (n + 1) * T >= next_progress:
+                    progress((n + 1) * T)
                     next_progress += 1.0
-            c0 = clock()
-            v_eff = (y_last.disp_m - d_prev_sub) / t
-            integ.complete(f_end, y_last.disp_m, v_eff)
-            main_d[N] = integ.d
-            cpu_main += clock() - c0
+            c0 = st.clock()
+            self._complete(st, N)
+            st.cpu_main += st.clock() - c0
             n_done = N
         except TestAborted as exc:
-            status, reason, t_abort = "aborted", exc.reason, exc.time_s
+            st.status, st.reason, st.t_abort = "aborted", exc.reason, exc.time_s
             n_done = max(int(math.floor(exc.time_s / T + 1e-9)), 0)
         except FloatingPointError as exc:  # pragma: no cover - defensive
-            status, reason, t_abort = "aborted", f"numerical failure ({exc})", i * t
-            n_done = i // p
-        wall = time.perf_counter() - wall0
-        n_main_done = max(n_done, 1)
+            st.status, st.reason = "aborted", f"numerical failure ({exc})"
+            st.t_abort = st.i * self.clocks.sub_step_s
+            n_done = st.i // p
+        return self._result(st, n_done, time.perf_counter() - wall0)
+
+    # ------------------------------------------------------------------ set-up
+    def _set_up(self, N: int) -> _RunState:
+        """Start plant and integrator at rest, build the compensation, allocate the records."""
+        T, t, p = self.clocks.main_step_s, self.clocks.sub_step_s, self.clocks.substeps_per_main
+        integ, model = self.integ, self.model
+        iface = list(model.interface_dofs)
+        n_if, n_sub = len(iface), N * p
+        self.plant.reset(np.zeros(n_if))
+        y = self.plant.measure()
+        integ.start(F0=self.external_force(0.0), f0_if=y.force_N)
+        d0 = integ.d[iface]
+        pred, est, outer = self._compensators(d0)
+        ts = self.tasks
+        gen = make_generator(ts.generator, T, t, d0, decay_substeps=ts.decay_substeps)
+        gen_des = make_generator(ts.generator, T, t, d0, decay_substeps=ts.decay_substeps)
+        measured = isinstance(self.cost, MeasuredCost)
+        tm = self.cost.timing(integ.name, model.n_dof)  # constant for "none" and "dsp"
+        st = _RunState(
+            iface=iface, fb=integ.substep_feedback, pred=pred, est=est, outer=outer,
+            est_main=getattr(est, "rate", None) == "main",
+            est_sub=getattr(est, "rate", None) == "sub",
+            gen=gen, gen_des=gen_des, measured=measured,
+            # CPU time of this thread for the measured model; the cheaper wall clock
+            # otherwise (then the times are only reported)
+            clock=self.cpu_clock if measured else time.perf_counter,
+            timing=tm, latency=tm.latency_substeps, turn_s=tm.turnaround_s,
+            delay=np.broadcast_to(np.asarray(est.delay_s, float), (n_if,)).copy(),
+            amp=np.broadcast_to(np.asarray(est.amplitude_factor, float), (n_if,)).copy(),
+            d_des_now=d0.copy(),
+            # sub-step compensation for the feedback schemes (section 6.3.5): poly3 over
+            # four sub-step values spaced by one main step, including the latest
+            sub_hist=np.repeat(d0[None, :], 3 * p + 1, axis=0),
+            rec={k: np.zeros((n_sub, n_if))
+                 for k in ("d_des", "d_com", "d_act", "force", "delay", "amp")},
+            gains={} if outer is None else {k: np.zeros((n_sub, n_if)) for k in outer.gains()},
+            time_s=np.zeros(n_sub), main_d=np.zeros((N + 1, model.n_dof)),
+            extrap=np.zeros(N, dtype=int), turn_us=np.zeros(N), main_us=np.zeros(N),
+            y_last=y, d_prev_sub=y.disp_m, f_end=y.force_N, f_prev=y.force_N,
+            d_des_next=d0, d_com_next=d0, t_next=0.0,
+        )
+        st.main_d[0] = integ.d
+        # live view for progress(t), filled in place: sub-step rows [:round(t / t_sub)]
+        self.partial = {"time_s": st.time_s, "main_disp_m": st.main_d, **st.rec}
+        return st
+
+    # --------------------------------------------------------- main-step task
+    def _complete(self, st: _RunState, n: int) -> None:
+        """Complete integrator step ``n - 1 -> n`` with the force measured at its end.
+
+        The effective velocity is the backward difference of the last two
+        measured sub-step displacements, Eq. (6.7).
+        """
+        y = st.y_last
+        v_eff = (y.disp_m - st.d_prev_sub) / self.clocks.sub_step_s  # Eq. (6.7)
+        self.integ.complete(st.f_end, y.disp_m, v_eff)
+        st.main_d[n] = self.integ.d
+
+    def _main_step_task(self, st: _RunState, n: int) -> None:
+        """The numerical task of main step ``n`` (section 6.2.1).
+
+        Complete the previous step, check the response, compute the target
+        ``d_des^{n+1}``, update a main-rate estimator (section 5.2.3) and
+        predict the main-step command (chapter 5); then its timing from the
+        cost model (latency ``L``, turnaround).
+        """
+        T = self.clocks.main_step_s
+        c0 = st.clock()
+        if n > 0:
+            self._complete(st, n)
+            self._check(n * T, d_num=self.integ.d)
+        st.t_next = (n + 1) * T
+        d_des_next = self.integ.target(self.external_force(st.t_next))[st.iface]
+        if st.est_main:  # performance estimate at the main point (section 5.2.3)
+            st.delay, st.amp = st.est.update(n * T, st.d_des_now, st.y_last.disp_m, d_des_next)
+        st.d_des_now = st.d_des_next = d_des_next
+        if not st.fb:  # the main-step result, handed over at sub-step L + 1
+            st.d_com_next = st.pred.command(d_des_next, st.delay, st.amp)
+        w = st.clock() - c0
+        st.cpu_main += w
+        if st.measured:
+            tm = self.cost.timing(self.integ.name, self.model.n_dof, w, st.s_prev)
+            if tm.overrun is not None:
+                raise TestAborted(tm.overrun, n * T)
+            st.latency, st.turn_s = tm.latency_substeps, tm.turnaround_s
+        st.main_us[n] = 1e6 * w
+        st.turn_us[n] = 1e6 * st.turn_s
+        st.extrap[n] = st.latency
+        st.n = n
+        st.f_prev = st.f_end
+
+    # ---------------------------------------------------------- sub-step task
+    def _substep_task(self, st: _RunState, n: int, k: int) -> None:
+        """The control task of sub-step ``k`` (1..p) of main step ``n`` (section 6.2).
+
+        Command (generator, Eq. 6.1-6.3, or the feedback scheme's sub-step
+        target, Eq. 6.17), outer loop, plant command / advance / measure,
+        record, sub-rate estimator, interlocks.
+        """
+        T, t = self.clocks.main_step_s, self.clocks.sub_step_s
+        tk = n * T + k * t
+        clock = st.clock
+        c1 = clock()
+        if st.fb:
+            c, d_des_k = self._feedback_command(st, k)
+        else:
+            if k == st.latency + 1:  # the result arrives (sub-steps 1..L extrapolated)
+                st.gen.push(st.t_next, st.d_com_next)
+                st.gen_des.push(st.t_next, st.d_des_next)
+            c = st.pred.substep(st.gen.next(tk), st.delay, st.amp)
+            d_des_k = st.gen_des.next(tk)
+        y = st.y_last
+        i = st.i
+        outer = st.outer
+        if outer is not None:  # outer-loop controller on the measured output (section 5.2.4)
+            c = outer.modify(tk, c, y.disp_m)
+            for name, g in outer.gains().items():
+                st.gains[name][i] = g
+        st.cpu_step += clock() - c1
+        st.d_prev_sub = y.disp_m
+        plant = self.plant
+        plant.command(c)
+        plant.advance()
+        st.y_last = y = plant.measure()
+        st.f_prev = y.force_N
+        st.time_s[i] = tk
+        rec = st.rec
+        rec["d_des"][i] = d_des_k
+        rec["d_com"][i] = c
+        rec["d_act"][i] = y.disp_m
+        rec["force"][i] = y.force_N
+        if st.est_sub:  # sub-step estimators (zero-crossing, pre-recorded)
+            st.delay, st.amp = st.est.update(tk, d_des_k, y.disp_m)
+        rec["delay"][i] = st.delay
+        rec["amp"][i] = st.amp
+        st.i = i + 1
+        self._check(tk, y=y, c=c)
+
+    def _feedback_command(self, st: _RunState, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Command and ``d_des`` of sub-step ``k`` of the feedback schemes (Eq. 6.17, 6.3.5)."""
+        p, T = self.clocks.substeps_per_main, self.clocks.main_step_s
+        dk = self.integ.substep_target(k, st.f_prev)[st.iface]
+        st.sub_hist = np.roll(st.sub_hist, -1, axis=0)
+        st.sub_hist[-1] = dk
+        if np.any(st.delay > 0):
+            return poly3_extrapolate(st.sub_hist[::p], st.delay / T) / st.amp, dk
+        return dk / st.amp, dk
+
+    def _end_main_step(self, st: _RunState) -> None:
+        """Book the sub-step CPU time and what the generator extrapolated (= L)."""
+        p = self.clocks.substeps_per_main
+        st.cpu_sub += st.cpu_step
+        st.s_prev = st.cpu_step / p
+        if not st.fb:
+            st.extrap[st.n] = st.gen.late_substeps
+        st.f_end = st.y_last.force_N
+
+    # -------------------------------------------------------------- interlocks
+    def _check(self, time_s: float, *, d_num: np.ndarray | None = None, y=None,
+               c: np.ndarray | None = None) -> None:
+        """Every interlock and divergence check of the loop (raises :class:`TestAborted`).
+
+        ``d_num`` (main step): a numerical DOF non-finite or beyond
+        ``max_displacement_m``.  ``y`` and ``c`` (sub-step): actuator stroke,
+        non-finite interface signal.
+        """
+        safety = self.safety
+        if d_num is not None and (not np.all(np.isfinite(d_num))
+                                  or np.max(np.abs(d_num)) > safety.max_displacement_m):
+            j = int(np.nanargmax(np.abs(np.nan_to_num(d_num, nan=np.inf))))
+            raise TestAborted(
+                f"numerical response diverged: {self.model.dof_names[j]} displacement "
+                f"{d_num[j]:.3g} m beyond {safety.max_displacement_m:g} m",
+                time_s,
+            )
+        if y is None:
+            return
+        d = y.disp_m
+        # one reduction per check; NaN fails "<=" and is caught below
+        if safety.check_stroke and not np.abs(d).max() <= safety.stroke_m:
+            d_abs = np.abs(d)
+            if np.all(np.isfinite(d_abs)):
+                j = int(np.argmax(d_abs))
+                raise TestAborted(
+                    f"actuator act{j + 1} stroke limit +/-{safety.stroke_m * 1e3:g} mm reached",
+                    time_s,
+                )
+        if not math.isfinite(y.force_N.sum() + c.sum() + d.sum()):
+            raise TestAborted("non-finite interface signal", time_s)
+
+    # ------------------------------------------------------------------ result
+    def _result(self, st: _RunState, n_done: int, wall_s: float) -> RunResult:
+        """The :class:`RunResult` of the first ``st.i`` sub-steps and ``n_done`` main steps."""
+        i, rec, T = st.i, st.rec, self.clocks.main_step_s
+        extrap = st.extrap
         return RunResult(
-            time_s=time_s[:i],
+            time_s=st.time_s[:i],
             d_des=rec["d_des"][:i],
             d_com=rec["d_com"][:i],
             d_act=rec["d_act"][:i],
             force_N=rec["force"][:i],
             main_time_s=np.arange(n_done + 1) * T,
-            main_disp_m=main_d[: n_done + 1],
-            status=status,
-            abort_reason=reason,
-            abort_time_s=t_abort,
-            wall_s=wall,
-            main_step_cpu_us=1e6 * cpu_main / n_main_done,
-            sub_step_cpu_us=1e6 * cpu_sub / max(i, 1),
+            main_disp_m=st.main_d[: n_done + 1],
+            status=st.status,
+            abort_reason=st.reason,
+            abort_time_s=st.t_abort,
+            wall_s=wall_s,
+            main_step_cpu_us=1e6 * st.cpu_main / max(n_done, 1),
+            sub_step_cpu_us=1e6 * st.cpu_sub / max(i, 1),
             extrapolated_substeps_max=int(extrap[:n_done].max()) if n_done else 0,
             extrapolated_per_main=extrap[:n_done],
-            turnaround_us=turn_us[:n_done],
-            main_cpu_us=main_us[:n_done],
-            cost_model=cost.name,
-            generator=None if fb else gen.strategy,
+            turnaround_us=st.turn_us[:n_done],
+            main_cpu_us=st.main_us[:n_done],
+            cost_model=self.cost.name,
+            generator=None if st.fb else st.gen.strategy,
             delay_estimate_s=rec["delay"][:i],
             amplitude_estimate=rec["amp"][:i],
-            gains=self._gains(gain_kr, i, n_if),
+            gains=self._gains(st.gains, i, len(st.iface)),
         )
 
-    def _gains(self, gain_kr: np.ndarray | None, n: int, n_if: int) -> dict:
-        """Controller gains per sub-step: the MCSmd ``K_R`` and the inner-loop P."""
-        out = {}
-        if gain_kr is not None:
-            out["mcsmd_KR"] = gain_kr[:n]
+    def _gains(self, outer_gains: dict, n: int, n_if: int) -> dict:
+        """Controller gains per sub-step: the outer loop's (MCSmd ``K_R``) and the inner-loop P."""
+        out = {name: g[:n] for name, g in outer_gains.items()}
         for name, per_actuator in self.plant.controller_gains().items():
             out[name] = np.broadcast_to(per_actuator, (n, n_if)).copy()
         return out
+
+
+@dataclass(eq=False)
+class _RunState:
+    """What one run carries from task to task (set up by :meth:`HybridExecutive._set_up`)."""
+
+    iface: list
+    fb: bool
+    pred: Predictor
+    est: Any
+    outer: OuterLoop | None
+    est_main: bool
+    est_sub: bool
+    gen: SubstepGenerator
+    gen_des: SubstepGenerator
+    measured: bool
+    clock: Callable[[], float]
+    timing: Any
+    latency: int
+    turn_s: float
+    delay: np.ndarray
+    amp: np.ndarray
+    d_des_now: np.ndarray
+    sub_hist: np.ndarray
+    rec: dict
+    gains: dict
+    time_s: np.ndarray
+    main_d: np.ndarray
+    extrap: np.ndarray
+    turn_us: np.ndarray
+    main_us: np.ndarray
+    y_last: Any
+    d_prev_sub: np.ndarray
+    f_end: np.ndarray
+    f_prev: np.ndarray
+    d_des_next: np.ndarray
+    d_com_next: np.ndarray
+    t_next: float
+    n: int = 0
+    i: int = 0
+    cpu_main: float = 0.0
+    cpu_sub: float = 0.0
+    cpu_step: float = 0.0
+    s_prev: float = 0.0  # mean sub-step CPU time of the previous main step (s)
+    status: str = "completed"
+    reason: str | None = None
+    t_abort: float | None = None

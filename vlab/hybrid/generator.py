@@ -24,12 +24,18 @@ the run): the executive reports them per main step.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from vlab.core.errors import ScenarioError
+from vlab.core.params import param
+from vlab.core.protocols import SubstepGenerator as SubstepGeneratorProtocol
+from vlab.core.registry import Registry
 
 __all__ = [
     "GENERATORS",
+    "DecayParams",
     "DecayingCorrectionGenerator",
     "SubstepGenerator",
     "lagrange3",
@@ -271,11 +277,22 @@ class DecayingCorrectionGenerator(SubstepGenerator):
         return c
 
 
-#: ``tasks.generator`` name -> class
-GENERATORS: dict[str, type[SubstepGenerator]] = {
-    "continuity": SubstepGenerator,
-    "decay": DecayingCorrectionGenerator,
-}
+@dataclass(frozen=True)
+class DecayParams:
+    """Parameters of the ``decay`` generator (section 6.2.5)."""
+
+    decay_substeps: int | None = param(
+        None, lo=1, unit="sub-steps",
+        doc="sub-steps over which the extrapolation error is removed (default: all left)")
+
+
+#: ``tasks.generator`` name -> entry (the factory is the generator class)
+GENERATORS = Registry("generator", key="tasks.generator", prefix="tasks.",
+                      protocol=SubstepGeneratorProtocol)
+GENERATORS.register("continuity", SubstepGenerator,
+                    doc="Lagrange cubic with continuity through late results, Eq. (6.1)-(6.3)")
+GENERATORS.register("decay", DecayingCorrectionGenerator, params=DecayParams,
+                    doc="decaying correction of the extrapolation error, section 6.2.5")
 
 
 def make_generator(
@@ -307,12 +324,13 @@ def make_generator(
         ``"tasks.decay_substeps"`` for a bad value or one given with
         ``"continuity"``.
     """
-    cls = GENERATORS.get(strategy) if isinstance(strategy, str) else None
-    if cls is None:
+    if strategy not in GENERATORS:
         raise ScenarioError(
             "tasks.generator", strategy, f"unknown strategy; choose one of {', '.join(GENERATORS)}"
         )
-    if cls is DecayingCorrectionGenerator:
+    entry = GENERATORS[strategy]
+    cls = entry.factory
+    if entry.params is DecayParams:
         return cls(main_step_s, sub_step_s, d0, decay_substeps=decay_substeps)
     if decay_substeps is not None:
         raise ScenarioError(

@@ -44,10 +44,15 @@ from functools import cache
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from vlab.core.errors import ScenarioError
+from vlab.core.clocks import steps_per_period
+from vlab.core.errors import ParameterError, ScenarioError
+from vlab.core.params import param
+from vlab.core.registry import Registry
 
 __all__ = [
     "COST_MODELS",
+    "CostParams",
+    "DSPCostParams",
     "DSPCalibration",
     "DSPCost",
     "DSP_SUBSTEP_TOL_US",
@@ -210,6 +215,22 @@ class TaskTiming:
     overrun: str | None = None
 
 
+@dataclass(frozen=True)
+class CostParams:
+    """Parameters of every cost model (``tasks.*``, section 6.2.1)."""
+
+    cost_scale: float = param(1.0, lo=0.0, lo_open=True,
+                              doc="multiplies both task costs (rehearse a slower machine)")
+
+
+@dataclass(frozen=True)
+class DSPCostParams(CostParams):
+    """Parameters of the ``dsp`` cost model (Tables 6.3/6.4)."""
+
+    substep_extra_us: float = param(0.0, unit="us", lo=0.0,
+                                    doc="extra CPU time of every sub-step task")
+
+
 def _positive(key: str, value: object, shown_scale: float = 1.0) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ScenarioError(key, value, "must be a number > 0")
@@ -233,7 +254,7 @@ class TaskCost:
 
     def __init__(
         self,
-        scale: float = 1.0,
+        scale: float = CostParams.cost_scale,
         *,
         sub_step_s: float = TABLE_SUB_STEP_S,
         main_step_s: float = TABLE_MAIN_STEP_S,
@@ -241,12 +262,13 @@ class TaskCost:
         self.scale = _positive("tasks.cost_scale", scale)
         self.sub_step_s = _positive("sub_step_ms", sub_step_s, 1e3)
         self.main_step_s = _positive("main_step_ms", main_step_s, 1e3)
-        p = main_step_s / sub_step_s
-        if p < 1 - 1e-9 or abs(p - round(p)) > 1e-6:
-            raise ScenarioError(
-                "main_step_ms", main_step_s * 1e3, "must be a whole multiple of the sub-step"
-            )
-        self.substeps_per_main = int(round(p))
+        try:
+            p = steps_per_period(main_step_s, sub_step_s, key="main_step_ms",
+                                 value=main_step_s * 1e3,
+                                 reason="must be a whole multiple of the sub-step")
+        except ParameterError as exc:  # a TOML key already: shown as ScenarioError
+            raise ScenarioError(exc.key, exc.value, exc.reason) from None
+        self.substeps_per_main = p
 
     def main_work_s(self, scheme: str, n_dof: int, measured_cpu_s: float) -> float:
         """CPU time of the main-step task alone (s), before ``scale``."""
@@ -457,9 +479,9 @@ class DSPCost(TaskCost):
 
     def __init__(
         self,
-        scale: float = 1.0,
+        scale: float = CostParams.cost_scale,
         *,
-        substep_extra_s: float = 0.0,
+        substep_extra_s: float = DSPCostParams.substep_extra_us * 1e-6,
         sub_step_s: float = TABLE_SUB_STEP_S,
         main_step_s: float = TABLE_MAIN_STEP_S,
     ) -> None:
@@ -486,12 +508,14 @@ class DSPCost(TaskCost):
         return 1e-6 * dsp_calibration(scheme).sub_at(self._n(n_dof)) + self.substep_extra_s
 
 
-#: ``tasks.cost_model`` name -> class
-COST_MODELS: dict[str, type[TaskCost]] = {
-    "none": ZeroCost,
-    "measured": MeasuredCost,
-    "dsp": DSPCost,
-}
+#: ``tasks.cost_model`` name -> entry (the factory is the cost-model class)
+COST_MODELS = Registry("cost model", key="tasks.cost_model", prefix="tasks.")
+COST_MODELS.register("none", ZeroCost, params=CostParams, aliases=("zero",),
+                     doc="tasks take no time: every result in time (latency 0)")
+COST_MODELS.register("measured", MeasuredCost, params=CostParams,
+                     doc="this process's CPU times x tasks.cost_scale, Figure 6.1")
+COST_MODELS.register("dsp", DSPCost, params=DSPCostParams,
+                     doc="the reference's DSP, Tables 6.3/6.4")
 _PARAM_KEYS = {
     "scale": "tasks.cost_scale",
     "substep_extra_s": "tasks.substep_extra_us",
@@ -522,13 +546,14 @@ def make_task_cost(kind: str, **params: object) -> TaskCost:
         (``"tasks.cost_scale"``, ...), ``"tasks.<name>"`` for a parameter
         the model does not take.
     """
-    cls = COST_MODELS.get(kind) if isinstance(kind, str) else None
-    if cls is None:
+    if kind not in COST_MODELS:
         raise ScenarioError(
             "tasks.cost_model", kind, f"unknown cost model; choose one of {', '.join(COST_MODELS)}"
         )
+    entry = COST_MODELS[kind]
+    extra = entry.params is not None and issubclass(entry.params, DSPCostParams)
     for key, value in params.items():
-        if key not in _PARAM_KEYS or (key == "substep_extra_s" and cls is not DSPCost):
+        if key not in _PARAM_KEYS or (key == "substep_extra_s" and not extra):
             name = _PARAM_KEYS.get(key, f"tasks.{key}")
-            raise ScenarioError(name, value, f"not a parameter of cost model {kind!r}")
-    return cls(**params)  # type: ignore[arg-type]
+            raise ScenarioError(name, value, f"not a parameter of cost model {entry.name!r}")
+    return entry.factory(**params)

@@ -18,15 +18,30 @@ The default alpha values are those of the 10-DOF tests of section 6.6
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import numpy as np
 
 from vlab.core.errors import ScenarioError
+from vlab.core.protocols import Integrator
+from vlab.core.registry import Registry
 from vlab.numerical.integrators.base import RTSIntegrator
 from vlab.numerical.integrators.cdm import CentralDifference
 from vlab.numerical.integrators.chang import ChangExplicit
 from vlab.numerical.integrators.newmark_explicit import NewmarkExplicit
-from vlab.numerical.integrators.osm import AlphaOperatorSplitting, OperatorSplitting, check_alpha
-from vlab.numerical.integrators.substep_feedback import AlphaMethodSubstep, CAAMSubstep
+from vlab.numerical.integrators.osm import (
+    AlphaOperatorSplitting,
+    AlphaOSMParams,
+    OperatorSplitting,
+    OSMParams,
+    check_alpha,
+)
+from vlab.numerical.integrators.substep_feedback import (
+    AlphaMethodParams,
+    AlphaMethodSubstep,
+    CAAMParams,
+    CAAMSubstep,
+)
 from vlab.numerical.model import StructuralModel
 
 __all__ = [
@@ -43,19 +58,21 @@ __all__ = [
     "make_integrator",
 ]
 
-#: registry of the integrators by scenario name
-INTEGRATORS: dict[str, type[RTSIntegrator]] = {
-    cls.name: cls
-    for cls in (
-        NewmarkExplicit,
-        CentralDifference,
-        ChangExplicit,
-        OperatorSplitting,
-        AlphaOperatorSplitting,
-        CAAMSubstep,
-        AlphaMethodSubstep,
-    )
-}
+#: registry of the integrators by scenario name (``integrator = "..."``); the
+#: scheme parameters are top-level scenario keys (``alpha``, ``eos_gain``)
+INTEGRATORS = Registry("integrator", key="integrator", prefix="", protocol=Integrator)
+
+for _cls, _params in (
+    (NewmarkExplicit, None),
+    (CentralDifference, None),
+    (ChangExplicit, None),
+    (OperatorSplitting, OSMParams),
+    (AlphaOperatorSplitting, AlphaOSMParams),
+    (CAAMSubstep, CAAMParams),
+    (AlphaMethodSubstep, AlphaMethodParams),
+):
+    INTEGRATORS.register(_cls.name, _cls, params=_params)
+del _cls, _params
 
 
 def make_integrator(
@@ -87,9 +104,10 @@ def make_integrator(
         substructure at the interface (n_if x n_if, positive); used by
         ``chang`` (in ``beta1``, ``beta2``), ``osm`` and ``alpha-osm``.
     **params
-        Scheme parameters: ``alpha`` (``alpha-osm``, ``alpha-method``; in
-        ``[-1/3, 0]``; ``osm``/``caam`` accept only 0) and ``eos_gain``
-        (``caam``, ``alpha-method``; Eq. 6.18 gain, default 1).
+        Scheme parameters, the fields of the entry's parameters dataclass:
+        ``alpha`` (``alpha-osm``, ``alpha-method``; in ``[-1/3, 0]``;
+        ``osm``/``caam`` accept only 0) and ``eos_gain`` (``caam``,
+        ``alpha-method``; Eq. 6.18 gain, default 1).
 
     Returns
     -------
@@ -102,13 +120,12 @@ def make_integrator(
         ``"integrator"`` for an unknown name, ``"integrator.<param>"`` for
         a parameter the scheme does not take, ``"integrator.alpha"`` for
         alpha outside ``[-1/3, 0]``.
+    ParameterError
+        ``main_step_s`` / ``substeps`` not valid (the scenario layer renames
+        them to ``main_step_ms``).
     """
-    cls = INTEGRATORS.get(name) if isinstance(name, str) else None
-    if cls is None:
-        raise ScenarioError(
-            "integrator", name, f"unknown integrator; choose one of {', '.join(INTEGRATORS)}"
-        )
-    accepted = getattr(cls, "parameters", ())
+    entry = INTEGRATORS.entry(name)
+    accepted = [f.name for f in fields(entry.params)] if entry.params is not None else []
     for key, value in params.items():
         if key not in accepted:
             what = ", ".join(accepted) if accepted else "none"
@@ -117,7 +134,7 @@ def make_integrator(
             )
     if "alpha" in params:
         check_alpha(params["alpha"])
-    return cls(
+    return entry.factory(
         model,
         main_step_s,
         substeps=substeps,

@@ -28,7 +28,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from vlab.core.errors import ScenarioError
+from vlab.core.errors import ParameterError
 from vlab.numerical.model import StructuralModel
 
 __all__ = ["RTSIntegrator"]
@@ -62,8 +62,6 @@ class RTSIntegrator(ABC):
     name: ClassVar[str] = "abstract"
     substep_feedback: ClassVar[bool] = False
     unconditionally_stable: ClassVar[bool] = False
-    #: names of the scheme-specific keyword parameters (e.g. ``alpha``)
-    parameters: ClassVar[tuple[str, ...]] = ()
 
     def __init__(
         self,
@@ -79,9 +77,10 @@ class RTSIntegrator(ABC):
             or not math.isfinite(main_step_s)
             or main_step_s <= 0
         ):
-            raise ScenarioError("main_step_ms", main_step_s, "time step must be > 0")
+            # the scenario layer renames it: {"main_step_s": ("main_step_ms", 1e3)}
+            raise ParameterError("main_step_s", main_step_s, "time step must be > 0")
         if int(substeps) < 1:
-            raise ScenarioError("substeps", substeps, "must be a whole number >= 1")
+            raise ParameterError("substeps", substeps, "must be a whole number >= 1")
         self.model = model
         self.T = float(main_step_s)
         self.p = int(substeps)

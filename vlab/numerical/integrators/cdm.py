@@ -57,7 +57,6 @@ class CentralDifference(RTSIntegrator):
     """
 
     name: ClassVar[str] = "cdm"
-    parameters: ClassVar[tuple[str, ...]] = ()
 
     def _precompute(self) -> None:
         """Constant matrices of Eq. (2.4), computed before the test."""

@@ -50,7 +50,6 @@ class NewmarkExplicit(RTSIntegrator):
     """
 
     name: ClassVar[str] = "newmark-explicit"
-    parameters: ClassVar[tuple[str, ...]] = ()
 
     def _precompute(self) -> None:
         """Constant matrices of Eq. (6.4), computed before the test."""

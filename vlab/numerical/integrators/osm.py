@@ -48,15 +48,34 @@ Imports numpy only.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
 from vlab.core.errors import ScenarioError
+from vlab.core.params import param
 from vlab.numerical.integrators.base import RTSIntegrator
 from vlab.numerical.model import StructuralModel
 
-__all__ = ["AlphaOperatorSplitting", "OperatorSplitting", "check_alpha"]
+__all__ = ["AlphaOSMParams", "AlphaOperatorSplitting", "OSMParams", "OperatorSplitting",
+           "check_alpha"]
+
+_ALPHA_DOC = "alpha shift of the HHT-type equilibrium, Eq. (6.6); in [-1/3, 0]"
+
+
+@dataclass(frozen=True)
+class OSMParams:
+    """Parameters of ``osm`` (Eq. 6.6-6.10 with alpha = 0; only 0 accepted)."""
+
+    alpha: float = param(0.0, lo=-1.0 / 3.0, hi=0.0, doc=_ALPHA_DOC)
+
+
+@dataclass(frozen=True)
+class AlphaOSMParams:
+    """Parameters of ``alpha-osm`` (alpha = -0.1 as in the 10-DOF tests of section 6.6)."""
+
+    alpha: float = param(-0.1, lo=-1.0 / 3.0, hi=0.0, doc=_ALPHA_DOC)
 
 
 def check_alpha(alpha: object) -> float:
@@ -133,8 +152,7 @@ class OperatorSplitting(RTSIntegrator):
 
     name: ClassVar[str] = "osm"
     unconditionally_stable: ClassVar[bool] = True
-    parameters: ClassVar[tuple[str, ...]] = ("alpha",)
-    default_alpha: ClassVar[float] = 0.0
+    default_alpha: ClassVar[float] = OSMParams.alpha
     fixed_alpha: ClassVar[bool] = True
 
     def __init__(
@@ -271,5 +289,5 @@ class AlphaOperatorSplitting(OperatorSplitting):
     """
 
     name: ClassVar[str] = "alpha-osm"
-    default_alpha: ClassVar[float] = -0.1
+    default_alpha: ClassVar[float] = AlphaOSMParams.alpha
     fixed_alpha: ClassVar[bool] = False

@@ -38,16 +38,38 @@ Imports numpy only.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
 from vlab.core.errors import ScenarioError
+from vlab.core.params import param
 from vlab.numerical.integrators.base import RTSIntegrator
 from vlab.numerical.integrators.osm import check_alpha
 from vlab.numerical.model import StructuralModel
 
-__all__ = ["AlphaMethodSubstep", "CAAMSubstep", "interpolate_S"]
+__all__ = ["AlphaMethodParams", "AlphaMethodSubstep", "CAAMParams", "CAAMSubstep",
+           "interpolate_S"]
+
+_ALPHA_DOC = "alpha shift of the sub-step equilibrium, Eq. (6.20); in [-1/3, 0]"
+_EOS_DOC = "end-of-step correction gain, Eq. (6.18); in (0, 2), near 1"
+
+
+@dataclass(frozen=True)
+class CAAMParams:
+    """Parameters of ``caam`` (Eq. 6.11-6.19; alpha fixed at 0)."""
+
+    alpha: float = param(0.0, lo=-1.0 / 3.0, hi=0.0, doc=_ALPHA_DOC)
+    eos_gain: float = param(1.0, lo=0.0, hi=2.0, lo_open=True, hi_open=True, doc=_EOS_DOC)
+
+
+@dataclass(frozen=True)
+class AlphaMethodParams:
+    """Parameters of ``alpha-method`` (alpha = -0.3 as in section 6.6)."""
+
+    alpha: float = param(-0.3, lo=-1.0 / 3.0, hi=0.0, doc=_ALPHA_DOC)
+    eos_gain: float = param(1.0, lo=0.0, hi=2.0, lo_open=True, hi_open=True, doc=_EOS_DOC)
 
 
 def interpolate_S(
@@ -121,8 +143,7 @@ class CAAMSubstep(RTSIntegrator):
     name: ClassVar[str] = "caam"
     substep_feedback: ClassVar[bool] = True
     unconditionally_stable: ClassVar[bool] = True
-    parameters: ClassVar[tuple[str, ...]] = ("alpha", "eos_gain")
-    default_alpha: ClassVar[float] = 0.0
+    default_alpha: ClassVar[float] = CAAMParams.alpha
     fixed_alpha: ClassVar[bool] = True
 
     def __init__(
@@ -134,7 +155,7 @@ class CAAMSubstep(RTSIntegrator):
         physical_stiffness_N_m: np.ndarray | None = None,
         physical_damping_N_s_m: np.ndarray | None = None,
         alpha: float | None = None,
-        eos_gain: float = 1.0,
+        eos_gain: float = CAAMParams.eos_gain,
     ) -> None:
         super().__init__(
             model,
@@ -321,5 +342,5 @@ class AlphaMethodSubstep(CAAMSubstep):
     """
 
     name: ClassVar[str] = "alpha-method"
-    default_alpha: ClassVar[float] = -0.3
+    default_alpha: ClassVar[float] = AlphaMethodParams.alpha
     fixed_alpha: ClassVar[bool] = False
