@@ -100,6 +100,10 @@ class _Estimator:
         """Current amplitude factor per actuator (actual / command)."""
         return self._amp.copy()
 
+    def linear_model(self):
+        """Not yet: the estimator frozen at its current values (stability margins)."""
+        raise NotImplementedError("estimator linear model not yet implemented")
+
     def _apply(self, d_delay, d_amp) -> tuple[np.ndarray, np.ndarray]:
         """Add limited, finite increments and clip to the ranges."""
         lim = self.limits

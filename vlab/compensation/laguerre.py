@@ -158,6 +158,10 @@ class LaguerrePredictor:
         """Main-step value for the generator: ``d_des^{n+1}`` itself (m)."""
         return np.asarray(d_des_next, float).copy()
 
+    def linear_model(self):
+        """Not yet: the predictor as a linear filter for fixed delay and amplitude."""
+        raise NotImplementedError("laguerre predictor linear model not yet implemented")
+
     def substep(self, d_sub: np.ndarray, delay_s, amplitude_factor) -> np.ndarray:
         """Sub-step command ``d(t + delta) / A`` from the interpolated ``d_des`` (m)."""
         return self.extrapolator.step(d_sub, delay_s) / np.asarray(amplitude_factor, float)

@@ -216,6 +216,10 @@ class _MainStepPredictor:
         """Sub-step output: the interpolated main-step command, unchanged (m)."""
         return np.asarray(d_sub, float)
 
+    def linear_model(self):
+        """Not yet: the predictor as a linear filter for fixed delay and amplitude."""
+        raise NotImplementedError(f"{self.name} predictor linear model not yet implemented")
+
 
 class NoPredictor(_MainStepPredictor):
     """No forward prediction: ``d_com = d_des / A``."""

@@ -29,6 +29,7 @@ from typing import ClassVar
 import numpy as np
 
 from vlab.core.errors import ParameterError
+from vlab.core.protocols import LinearModel
 from vlab.numerical.model import StructuralModel
 
 __all__ = ["RTSIntegrator"]
@@ -173,3 +174,25 @@ class RTSIntegrator(ABC):
         """Inverse of :meth:`state_vector`."""
         n = self.model.n_dof
         self.d, self.v, self.a = (np.array(x[i * n : (i + 1) * n], float) for i in range(3))
+
+    def linear_model(self) -> LinearModel:
+        """One main step as the discrete map ``x[n+1] = A x[n]`` (the amplification matrix).
+
+        ``A`` is that of :func:`vlab.numerical.stability.integrator_amplification_matrix`
+        (no specimen, zero external force) in the coordinates of
+        :meth:`state_vector`; ``dt_s`` is the main step.  The integrator is
+        restarted (call it before a run, not during one).
+
+        Raises
+        ------
+        NotImplementedError
+            The model is non-linear: no linear model yet.
+        """
+        from vlab.numerical.stability import integrator_amplification_matrix
+
+        if not self.model.is_linear:
+            raise NotImplementedError("linear model of a non-linear structure not yet implemented")
+        A = integrator_amplification_matrix(self)
+        n = A.shape[0]
+        return LinearModel(A=A, B=np.zeros((n, 0)), C=np.eye(n), D=np.zeros((n, 0)),
+                           dt_s=self.T, outputs=tuple(f"x{j}" for j in range(n)))
