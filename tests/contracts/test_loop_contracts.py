@@ -122,3 +122,28 @@ class _LateCost(ZeroCost):
 def test_each_checker_catches_a_broken_fake(check, fake, promise):
     with pytest.raises(ContractError, match=promise):
         check(fake)
+
+
+# ------------------------------------------------------ parameter declarations
+_TYPE_NAMES = {int: "int", float: "float", str: "str", list: "list"}
+
+
+@pytest.mark.parametrize("registry", [r for _, r in CHECKS], ids=lambda r: r.role)
+def test_declared_parameters_have_the_scenario_key_types(registry):
+    """Each field's value types are those of its scenario key (tests/scenarios/schema_keys.json)."""
+    import json
+    from pathlib import Path
+
+    keys = json.loads((Path(__file__).parents[1] / "scenarios" / "schema_keys.json").read_text())
+    for key, info in registry.parameter_keys().items():
+        assert sorted(_TYPE_NAMES[t] for t in info.types) == keys["keys"][key], key
+        assert info.doc, f"{key} has no doc"
+
+
+@pytest.mark.parametrize("registry", [r for _, r in CHECKS], ids=lambda r: r.role)
+def test_declared_defaults_satisfy_their_own_bounds(registry):
+    from vlab.core.params import check_params
+
+    for entry in registry.values():
+        if entry.params is not None:
+            check_params(entry.params())

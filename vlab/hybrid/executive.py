@@ -273,6 +273,7 @@ class HybridExecutive:
         self.external_force = external_force or (lambda t: np.zeros(n))
         self.comp = compensation or Compensation()
         self.safety = safety or SafetyLimits()
+        self._check_stroke, self._stroke_m = self.safety.check_stroke, self.safety.stroke_m
         self.tasks = tasks or TaskSettings()
         self.cost = self.tasks.cost(clocks.sub_step_s, clocks.main_step_s)
         self.cpu_clock: Callable[[], float] = time.thread_time
@@ -370,6 +371,7 @@ class HybridExecutive:
         measured = isinstance(self.cost, MeasuredCost)
         tm = self.cost.timing(integ.name, model.n_dof)  # constant for "none" and "dsp"
         st = _RunState(
+            T=T, t=t, p=p, plant=self.plant,
             iface=iface, fb=integ.substep_feedback, pred=pred, est=est, outer=outer,
             est_main=getattr(est, "rate", None) == "main",
             est_sub=getattr(est, "rate", None) == "sub",
@@ -393,6 +395,9 @@ class HybridExecutive:
             d_des_next=d0, d_com_next=d0, t_next=0.0,
         )
         st.main_d[0] = integ.d
+        rec = st.rec
+        st.r_des, st.r_com, st.r_act = rec["d_des"], rec["d_com"], rec["d_act"]
+        st.r_force, st.r_delay, st.r_amp = rec["force"], rec["delay"], rec["amp"]
         # live view for progress(t), filled in place: sub-step rows [:round(t / t_sub)]
         self.partial = {"time_s": st.time_s, "main_disp_m": st.main_d, **st.rec}
         return st
@@ -421,7 +426,7 @@ class HybridExecutive:
         c0 = st.clock()
         if n > 0:
             self._complete(st, n)
-            self._check(n * T, d_num=self.integ.d)
+            self._check(n * T, self.integ.d)
         st.t_next = (n + 1) * T
         d_des_next = self.integ.target(self.external_force(st.t_next))[st.iface]
         if st.est_main:  # performance estimate at the main point (section 5.2.3)
@@ -450,8 +455,7 @@ class HybridExecutive:
         target, Eq. 6.17), outer loop, plant command / advance / measure,
         record, sub-rate estimator, interlocks.
         """
-        T, t = self.clocks.main_step_s, self.clocks.sub_step_s
-        tk = n * T + k * t
+        tk = n * st.T + k * st.t
         clock = st.clock
         c1 = clock()
         if st.fb:
@@ -471,27 +475,27 @@ class HybridExecutive:
                 st.gains[name][i] = g
         st.cpu_step += clock() - c1
         st.d_prev_sub = y.disp_m
-        plant = self.plant
+        plant = st.plant
         plant.command(c)
         plant.advance()
         st.y_last = y = plant.measure()
         st.f_prev = y.force_N
         st.time_s[i] = tk
-        rec = st.rec
-        rec["d_des"][i] = d_des_k
-        rec["d_com"][i] = c
-        rec["d_act"][i] = y.disp_m
-        rec["force"][i] = y.force_N
+        d_act = y.disp_m
+        st.r_des[i] = d_des_k
+        st.r_com[i] = c
+        st.r_act[i] = d_act
+        st.r_force[i] = y.force_N
         if st.est_sub:  # sub-step estimators (zero-crossing, pre-recorded)
-            st.delay, st.amp = st.est.update(tk, d_des_k, y.disp_m)
-        rec["delay"][i] = st.delay
-        rec["amp"][i] = st.amp
+            st.delay, st.amp = st.est.update(tk, d_des_k, d_act)
+        st.r_delay[i] = st.delay
+        st.r_amp[i] = st.amp
         st.i = i + 1
-        self._check(tk, y=y, c=c)
+        self._check(tk, None, y, c)
 
     def _feedback_command(self, st: _RunState, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Command and ``d_des`` of sub-step ``k`` of the feedback schemes (Eq. 6.17, 6.3.5)."""
-        p, T = self.clocks.substeps_per_main, self.clocks.main_step_s
+        p, T = st.p, st.T
         dk = self.integ.substep_target(k, st.f_prev)[st.iface]
         st.sub_hist = np.roll(st.sub_hist, -1, axis=0)
         st.sub_hist[-1] = dk
@@ -501,45 +505,43 @@ class HybridExecutive:
 
     def _end_main_step(self, st: _RunState) -> None:
         """Book the sub-step CPU time and what the generator extrapolated (= L)."""
-        p = self.clocks.substeps_per_main
         st.cpu_sub += st.cpu_step
-        st.s_prev = st.cpu_step / p
+        st.s_prev = st.cpu_step / st.p
         if not st.fb:
             st.extrap[st.n] = st.gen.late_substeps
         st.f_end = st.y_last.force_N
 
     # -------------------------------------------------------------- interlocks
-    def _check(self, time_s: float, *, d_num: np.ndarray | None = None, y=None,
+    def _check(self, time_s: float, d_num: np.ndarray | None = None, y=None,
                c: np.ndarray | None = None) -> None:
         """Every interlock and divergence check of the loop (raises :class:`TestAborted`).
 
-        ``d_num`` (main step): a numerical DOF non-finite or beyond
-        ``max_displacement_m``.  ``y`` and ``c`` (sub-step): actuator stroke,
-        non-finite interface signal.
+        ``y`` and ``c`` (sub-step): actuator stroke, non-finite interface
+        signal.  ``d_num`` (main step): a numerical DOF non-finite or beyond
+        ``max_displacement_m``.
         """
-        safety = self.safety
-        if d_num is not None and (not np.all(np.isfinite(d_num))
-                                  or np.max(np.abs(d_num)) > safety.max_displacement_m):
+        if y is not None:
+            d = y.disp_m
+            # one reduction per check; NaN fails "<=" and is caught below
+            if self._check_stroke and not np.abs(d).max() <= self._stroke_m:
+                d_abs = np.abs(d)
+                if np.all(np.isfinite(d_abs)):
+                    raise TestAborted(
+                        f"actuator act{int(np.argmax(d_abs)) + 1} stroke limit "
+                        f"+/-{self._stroke_m * 1e3:g} mm reached",
+                        time_s,
+                    )
+            if not math.isfinite(y.force_N.sum() + c.sum() + d.sum()):
+                raise TestAborted("non-finite interface signal", time_s)
+            return
+        limit = self.safety.max_displacement_m
+        if not np.all(np.isfinite(d_num)) or np.max(np.abs(d_num)) > limit:
             j = int(np.nanargmax(np.abs(np.nan_to_num(d_num, nan=np.inf))))
             raise TestAborted(
                 f"numerical response diverged: {self.model.dof_names[j]} displacement "
-                f"{d_num[j]:.3g} m beyond {safety.max_displacement_m:g} m",
+                f"{d_num[j]:.3g} m beyond {limit:g} m",
                 time_s,
             )
-        if y is None:
-            return
-        d = y.disp_m
-        # one reduction per check; NaN fails "<=" and is caught below
-        if safety.check_stroke and not np.abs(d).max() <= safety.stroke_m:
-            d_abs = np.abs(d)
-            if np.all(np.isfinite(d_abs)):
-                j = int(np.argmax(d_abs))
-                raise TestAborted(
-                    f"actuator act{j + 1} stroke limit +/-{safety.stroke_m * 1e3:g} mm reached",
-                    time_s,
-                )
-        if not math.isfinite(y.force_N.sum() + c.sum() + d.sum()):
-            raise TestAborted("non-finite interface signal", time_s)
 
     # ------------------------------------------------------------------ result
     def _result(self, st: _RunState, n_done: int, wall_s: float) -> RunResult:
@@ -579,10 +581,14 @@ class HybridExecutive:
         return out
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class _RunState:
     """What one run carries from task to task (set up by :meth:`HybridExecutive._set_up`)."""
 
+    T: float  # main step (s)
+    t: float  # sub-step (s)
+    p: int  # sub-steps per main step
+    plant: Plant
     iface: list
     fb: bool
     pred: Predictor
@@ -624,3 +630,10 @@ class _RunState:
     status: str = "completed"
     reason: str | None = None
     t_abort: float | None = None
+    # the rows of ``rec`` the sub-step task writes (bound once: no dict look-up per sub-step)
+    r_des: np.ndarray = None  # type: ignore[assignment]
+    r_com: np.ndarray = None  # type: ignore[assignment]
+    r_act: np.ndarray = None  # type: ignore[assignment]
+    r_force: np.ndarray = None  # type: ignore[assignment]
+    r_delay: np.ndarray = None  # type: ignore[assignment]
+    r_amp: np.ndarray = None  # type: ignore[assignment]
