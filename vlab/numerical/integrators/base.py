@@ -28,7 +28,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from vlab.core.errors import ScenarioError
+from vlab.core.errors import ParameterError
+from vlab.core.protocols import LinearModel
 from vlab.numerical.model import StructuralModel
 
 __all__ = ["RTSIntegrator"]
@@ -62,8 +63,6 @@ class RTSIntegrator(ABC):
     name: ClassVar[str] = "abstract"
     substep_feedback: ClassVar[bool] = False
     unconditionally_stable: ClassVar[bool] = False
-    #: names of the scheme-specific keyword parameters (e.g. ``alpha``)
-    parameters: ClassVar[tuple[str, ...]] = ()
 
     def __init__(
         self,
@@ -79,9 +78,10 @@ class RTSIntegrator(ABC):
             or not math.isfinite(main_step_s)
             or main_step_s <= 0
         ):
-            raise ScenarioError("main_step_ms", main_step_s, "time step must be > 0")
+            # the scenario layer renames it: {"main_step_s": ("main_step_ms", 1e3)}
+            raise ParameterError("main_step_s", main_step_s, "time step must be > 0")
         if int(substeps) < 1:
-            raise ScenarioError("substeps", substeps, "must be a whole number >= 1")
+            raise ParameterError("substeps", substeps, "must be a whole number >= 1")
         self.model = model
         self.T = float(main_step_s)
         self.p = int(substeps)
@@ -174,3 +174,25 @@ class RTSIntegrator(ABC):
         """Inverse of :meth:`state_vector`."""
         n = self.model.n_dof
         self.d, self.v, self.a = (np.array(x[i * n : (i + 1) * n], float) for i in range(3))
+
+    def linear_model(self) -> LinearModel:
+        """One main step as the discrete map ``x[n+1] = A x[n]`` (the amplification matrix).
+
+        ``A`` is that of :func:`vlab.numerical.stability.integrator_amplification_matrix`
+        (no specimen, zero external force) in the coordinates of
+        :meth:`state_vector`; ``dt_s`` is the main step.  The integrator is
+        restarted (call it before a run, not during one).
+
+        Raises
+        ------
+        NotImplementedError
+            The model is non-linear: no linear model yet.
+        """
+        from vlab.numerical.stability import integrator_amplification_matrix
+
+        if not self.model.is_linear:
+            raise NotImplementedError("linear model of a non-linear structure not yet implemented")
+        A = integrator_amplification_matrix(self)
+        n = A.shape[0]
+        return LinearModel(A=A, B=np.zeros((n, 0)), C=np.eye(n), D=np.zeros((n, 0)),
+                           dt_s=self.T, outputs=tuple(f"x{j}" for j in range(n)))
