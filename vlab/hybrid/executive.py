@@ -42,6 +42,7 @@ from vlab.core.errors import ScenarioError, TestAborted
 from vlab.core.protocols import Estimator, Integrator, OuterLoop, Plant, Predictor
 from vlab.hybrid.generator import SubstepGenerator, make_generator
 from vlab.hybrid.taskcost import COST_MODELS, DSPCost, MeasuredCost, TaskCost, make_task_cost
+from vlab.transfer.actuator import STROKE_M
 
 __all__ = ["Compensation", "HybridExecutive", "RunResult", "SafetyLimits", "TaskSettings"]
 
@@ -110,7 +111,7 @@ class SafetyLimits:
         Whether the plant has actuators whose stroke is checked.
     """
 
-    stroke_m: float = 0.075
+    stroke_m: float = STROKE_M
     max_displacement_m: float = 5.0
     check_stroke: bool = True
 

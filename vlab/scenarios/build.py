@@ -284,7 +284,8 @@ def _integrator(sc: Scenario, model: StructuralModel, clocks: Clocks, built: _Pl
     """``integrator`` (with ``alpha``/``eos_gain``) on the main step, ``K_phys``/``C_phys``."""
     from vlab.numerical.integrators import make_integrator
 
-    params = {k: float(sc.get(k)) for k in ("alpha", "eos_gain") if sc.get(k) is not None}
+    # set keys only: each scheme applies its own defaults (its registry entry's parameters)
+    params = {k: float(sc.values[k]) for k in ("alpha", "eos_gain") if k in sc.values}
     with renamed(_CLOCK_KEYS):
         return make_integrator(
             sc.require("integrator"),
@@ -347,7 +348,7 @@ def _safety(sc: Scenario, plant_name: str) -> SafetyLimits:
 
 def _tasks(sc: Scenario) -> TaskSettings:
     """``tasks.*``: task timing of section 6.2 (cost model, sub-step generator)."""
-    extra_us = sc.get("tasks.substep_extra_us")
+    extra_us = sc.values.get("tasks.substep_extra_us")  # only the dsp model takes it
     with renamed(_TASK_KEYS, prefix="tasks."):
         return TaskSettings(
             cost_model=sc.get("tasks.cost_model"),

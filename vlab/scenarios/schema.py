@@ -59,6 +59,7 @@ __all__ = [
     "OppositionSection",
     "PhysicalSection",
     "SafetySection",
+    "TasksSection",
     "TopLevel",
     "markdown_table",
 ]
@@ -69,7 +70,8 @@ _COMPONENT_MODULES = (
     "vlab.numerical.buildings",
     "vlab.numerical.integrators",
     "vlab.hybrid.excitation",
-    "vlab.hybrid.executive",
+    "vlab.hybrid.generator",
+    "vlab.hybrid.taskcost",
     "vlab.compensation",
     "vlab.transfer.registry",
 )
@@ -77,7 +79,8 @@ _COMPONENT_MODULES = (
 #: roles of the registries the schema is generated from -- an explicit list, so the
 #: schema does not depend on what else happens to be imported (the rig and twin
 #: registries import MuJoCo: their keys come from the legacy sources below)
-_SCHEMA_ROLES = ("numerical model", "excitation", "plant")
+_SCHEMA_ROLES = ("integrator", "numerical model", "excitation", "plant", "predictor",
+                 "estimator", "outer loop", "generator", "cost model")
 
 #: plants of ``plant`` (:data:`vlab.transfer.registry.PLANTS`)
 PLANTS = tuple(TRANSFER_PLANTS.names())
@@ -184,11 +187,19 @@ class OppositionSection:
     f_end_hz: float | None = param(None, unit="Hz", doc="opposing sine-sweep end frequency")
 
 
+@dataclass(frozen=True)
+class TasksSection:
+    """``tasks.*`` selectors (section 6.2); each model's parameters come from its registry entry."""
+
+    cost_model: str = param("none", doc="task-cost model (none alias zero)")
+    generator: str = param("continuity", doc="sub-step generator (Eq. 6.1-6.3, 6.2.5)")
+
+
 _SECTIONS: tuple[tuple[str, type], ...] = (
     ("", TopLevel), ("numerical.", NumericalSection), ("physical.", PhysicalSection),
     ("excitation.", ExcitationSection), ("compensation.", CompensationSection),
     ("safety.", SafetySection), ("interlock.", InterlockSection),
-    ("opposition.", OppositionSection),
+    ("opposition.", OppositionSection), ("tasks.", TasksSection),
 )
 
 #: keys written with their default into every scenario (``Scenario.nested``)
@@ -203,28 +214,6 @@ STRING_LISTS = frozenset({"rig.interface"})
 # -------------------------------------------------------------- legacy sources
 _NUM = (int, float)
 _LIST = (list,)
-
-
-@dataclass(frozen=True)
-class _IntegratorKeys:
-    """Until the integrator registry declares its schemes' parameters."""
-
-    alpha: float | None = param(None, doc="alpha of alpha-osm / alpha-method, in [-1/3, 0]")
-    eos_gain: float | None = param(
-        None, doc="end-of-step correction gain of the sub-step feedback schemes (Eq. 6.18)")
-
-
-@dataclass(frozen=True)
-class _TaskKeys:
-    """Until the task-cost and sub-step generator registries declare them (section 6.2)."""
-
-    cost_model: str = param("none", doc="task-cost model (none alias zero)")
-    cost_scale: float = param(1.0, lo=0.0, lo_open=True,
-                              doc="multiplier of both task costs (2 = a machine twice as slow)")
-    substep_extra_us: float | None = param(None, unit="us",
-                                           doc="extra CPU time of every sub-step task (dsp)")
-    generator: str = param("continuity", doc="sub-step generator (Eq. 6.1-6.3, 6.2.5)")
-    decay_substeps: int | None = param(None, doc="sub-steps over which decay removes the error")
 
 
 @dataclass(frozen=True)
@@ -299,23 +288,6 @@ def _discrepancy_keys() -> dict[str, tuple[tuple[type, ...], str]]:
     return out
 
 
-def _compensation_algorithm_keys() -> dict[str, tuple[tuple[type, ...], str]]:
-    """``compensation.<param>`` of every predictor / estimator (docs/compensation.md)."""
-    from vlab.compensation import _params
-
-    out: dict[str, tuple[tuple[type, ...], str]] = {}
-    for keys in (*_params.ALGORITHM_KEYS.values(), _params.LIMIT_KEYS):
-        for k in sorted(keys):  # frozensets: sorted for a stable schema order
-            if k == "record":
-                out[f"compensation.{k}"] = ((str,), "pre-recorded history file (.npz from a "
-                                                    "previous run)")
-            elif k in ("lsq_order", "lsq_points", "laguerre_order", "record_poles"):
-                out[f"compensation.{k}"] = ((int,), f"{k} (integer)")
-            else:
-                out[f"compensation.{k}"] = (_NUM, f"{k} (see docs/compensation.md)")
-    return out
-
-
 def _legacy_sources() -> list[tuple[str, Any]]:
     """LEGACY: keys declared here until their component's registry declares them.
 
@@ -327,30 +299,12 @@ def _legacy_sources() -> list[tuple[str, Any]]:
     from vlab.scenarios.mujoco_plant import MUJOCO_SCHEMA
 
     return [
-        ("until the integrator registry declares alpha / eos_gain", ("", _IntegratorKeys)),
-        ("until the compensation registries declare their parameter dataclasses "
-         "(vlab/compensation/_params.py)", _compensation_algorithm_keys()),
-        ("until the task-cost / sub-step generator registries declare tasks.*",
-         ("tasks.", _TaskKeys)),
         ("until the rig / plant registry declares rig.*", ("rig.", _RigKeys)),
         ("until the plant registry declares actuator.* / controller.* "
          "(mujoco_plant._field_schema)", MUJOCO_SCHEMA),
         ("until the discrepancy-twin registry declares rig.* / discrepancy.*",
          _discrepancy_keys()),
     ]
-
-
-#: selector key -> names, until a registry with that key exists (descriptions only)
-_LEGACY_CHOICES: dict[str, tuple[str, ...]] = {
-    "integrator": ("newmark-explicit", "cdm", "chang", "osm", "alpha-osm", "caam",
-                   "alpha-method"),
-    "compensation.predictor": ("none", "poly3", "poly3-fb", "poly3-fb2", "lsq", "lpa",
-                               "laguerre"),
-    "compensation.estimator": ("constant", "darby", "modified-darby", "zero-crossing",
-                               "pre-recorded", "mcsmd"),
-    "tasks.cost_model": ("none", "measured", "dsp"),
-    "tasks.generator": ("continuity", "decay"),
-}
 
 
 # ------------------------------------------------------------------- generator
@@ -448,7 +402,7 @@ def _selector_choices(keys: dict[str, Key]) -> None:
         chosen = names.setdefault(reg.key, [])
         chosen += [n for n in reg.names() if n not in chosen]
         roles.setdefault(reg.key, reg.role)
-    for key, choices in {**_LEGACY_CHOICES, **names}.items():
+    for key, choices in names.items():
         if key in keys:
             keys[key] = dataclasses.replace(keys[key], choices=tuple(choices))
         else:  # a selector no section declares: no default, the registry's role as its doc
