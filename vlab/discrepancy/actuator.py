@@ -381,13 +381,7 @@ class ActuatorStrategy:
         if result.gap_after <= self.settings.noise_gap and not twin.effects:
             say("residual at the noise level: no missing effect")
         result.effects = list(twin.effects)
-        result.maps = {"time": localise.time_map(meas, s0, noise),
-                       "time_after": localise.time_map(meas, sim, noise),
-                       "frequency": localise.frequency_map(meas, s0, noise),
-                       "frequency_after": localise.frequency_map(meas, sim, noise),
-                       "state": _state_map(meas, s0, noise),
-                       "channels_before": localise.channel_gaps(meas, s0, noise),
-                       "channels_after": localise.channel_gaps(meas, sim, noise)}
+        result.maps = localise.maps(meas, s0, sim, noise, _state_map(meas, s0, noise))
 
 
 def run_actuator_workflow(meas: Measured, twin: ActuatorTwin, settings: Settings | None = None,

@@ -33,6 +33,7 @@ __all__ = [
     "channel_gaps",
     "frequency_map",
     "gap",
+    "maps",
     "missing_forces",
     "natural_frequencies_hz",
     "state_map",
@@ -185,3 +186,18 @@ def missing_forces(meas: Measured, twin: Twin, f_cut_hz: float = 30.0) -> dict:
     acc = [sosfiltfilt(sos, meas.channels[f"c{i}_acc"]) for i in (1, 2, 3)]
     return {"F": f, "x": x, "v": v, "a": [st["a_act"], *acc], "e": e, "edot": ed, "k": k,
             "trim": trim}
+
+
+def maps(meas: Measured, sim_before: dict, sim_after: dict, noise: dict, state: dict) -> dict:
+    """The localisation maps of a finished workflow (report figures; docs/discrepancy.md).
+
+    Time and frequency maps and per-channel gaps of the nominal and the updated
+    twin, and ``state`` (the twin's own state map of the nominal residual).
+    """
+    return {"time": time_map(meas, sim_before, noise),
+            "time_after": time_map(meas, sim_after, noise),
+            "frequency": frequency_map(meas, sim_before, noise),
+            "frequency_after": frequency_map(meas, sim_after, noise),
+            "state": state,
+            "channels_before": channel_gaps(meas, sim_before, noise),
+            "channels_after": channel_gaps(meas, sim_after, noise)}

@@ -351,13 +351,8 @@ class CarriageStrategy:
             say("residual at the noise level" + (": no missing effect" if not twin.effects
                                                  else ""))
         result.effects = list(twin.effects)
-        result.maps = {"time": localise.time_map(meas, sim0, noise),
-                       "time_after": localise.time_map(meas, sim, noise),
-                       "frequency": localise.frequency_map(meas, sim0, noise),
-                       "frequency_after": localise.frequency_map(meas, sim, noise),
-                       "state": localise.state_map(meas, sim0, noise, twin),
-                       "channels_before": localise.channel_gaps(meas, sim0, noise),
-                       "channels_after": localise.channel_gaps(meas, sim, noise)}
+        result.maps = localise.maps(meas, sim0, sim, noise,
+                                    localise.state_map(meas, sim0, noise, twin))
 
 
 def run_workflow(meas: Measured, twin: Twin, settings: Settings | None = None,

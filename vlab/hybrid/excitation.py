@@ -15,7 +15,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from vlab.core.errors import ScenarioError
+from vlab.core.errors import ParameterError
 from vlab.core.params import param
 from vlab.core.registry import Registry
 
@@ -53,15 +53,12 @@ class SineSweep:
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.amplitude_m) or self.amplitude_m < 0:
-            raise ScenarioError("excitation.amplitude_mm", self.amplitude_m * 1e3, "must be >= 0")
-        for key, val in (
-            ("excitation.f_start_hz", self.f_start_hz),
-            ("excitation.f_end_hz", self.f_end_hz),
-        ):
+            raise ParameterError("amplitude_m", self.amplitude_m, "must be >= 0")
+        for key, val in (("f_start_hz", self.f_start_hz), ("f_end_hz", self.f_end_hz)):
             if not math.isfinite(val) or val < 0:
-                raise ScenarioError(key, val, "frequency must be >= 0 Hz")
+                raise ParameterError(key, val, "frequency must be >= 0 Hz")
         if not math.isfinite(self.duration_s) or self.duration_s <= 0:
-            raise ScenarioError("excitation.duration_s", self.duration_s, "must be > 0 s")
+            raise ParameterError("duration_s", self.duration_s, "must be > 0 s")
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Displacement (m) and velocity (m/s) at time ``t`` (s)."""
@@ -96,9 +93,9 @@ class TriangleWave:
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.amplitude_m) or self.amplitude_m < 0:
-            raise ScenarioError("excitation.amplitude_mm", self.amplitude_m * 1e3, "must be >= 0")
+            raise ParameterError("amplitude_m", self.amplitude_m, "must be >= 0")
         if not math.isfinite(self.frequency_hz) or self.frequency_hz <= 0:
-            raise ScenarioError("excitation.frequency_hz", self.frequency_hz, "must be > 0 Hz")
+            raise ParameterError("frequency_hz", self.frequency_hz, "must be > 0 Hz")
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Displacement (m) and velocity (m/s) at time ``t`` (s)."""
@@ -163,27 +160,27 @@ def load_ground_motion(record: str, scale: float = 1.0) -> GroundMotion:
         Amplitude scaling (e.g. 0.4 for the 40% model of chapter 7).
     """
     if not isinstance(scale, (int, float)) or not math.isfinite(scale) or scale < 0:
-        raise ScenarioError("excitation.scale", scale, "must be a number >= 0")
+        raise ParameterError("scale", scale, "must be a number >= 0")
     if record in _BUILTIN:
         text = resources.files("vlab.data").joinpath(_BUILTIN[record]).read_text()
     else:
         path = Path(record)
         if not path.is_file():
-            raise ScenarioError(
-                "excitation.record", record, f"no such file or built-in record ({sorted(_BUILTIN)})"
+            raise ParameterError(
+                "record", record, f"no such file or built-in record ({sorted(_BUILTIN)})"
             )
         text = path.read_text()
     rows = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     try:
         data = np.array([[float(x) for x in ln.split(",")[:2]] for ln in rows[1:]])
     except ValueError as exc:
-        raise ScenarioError("excitation.record", record, f"unreadable CSV ({exc})") from None
+        raise ParameterError("record", record, f"unreadable CSV ({exc})") from None
     if data.ndim != 2 or data.shape[0] < 2 or not np.all(np.isfinite(data)):
-        raise ScenarioError(
-            "excitation.record", record, "needs >= 2 finite rows of time_s, accel_m_s2"
+        raise ParameterError(
+            "record", record, "needs >= 2 finite rows of time_s, accel_m_s2"
         )
     if np.any(np.diff(data[:, 0]) <= 0):
-        raise ScenarioError("excitation.record", record, "time_s is not increasing")
+        raise ParameterError("record", record, "time_s is not increasing")
     return GroundMotion(data[:, 0], data[:, 1] * float(scale), name=Path(record).stem)
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vlab.core.errors import ScenarioError
+from vlab.core.errors import ParameterError, ScenarioError
 from vlab.hybrid.taskcost import COST_MODELS, DSPCost, TaskCost, make_task_cost
 from vlab.transfer.actuator import STROKE_M
 
@@ -55,11 +55,9 @@ class Compensation:
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.delay_s) or self.delay_s < 0:
-            raise ScenarioError("compensation.delay_ms", self.delay_s * 1e3, "must be >= 0 ms")
+            raise ParameterError("delay_s", self.delay_s, "must be >= 0")
         if not math.isfinite(self.amplitude_factor) or self.amplitude_factor <= 0:
-            raise ScenarioError(
-                "compensation.amplitude_factor", self.amplitude_factor, "must be > 0"
-            )
+            raise ParameterError("amplitude_factor", self.amplitude_factor, "must be > 0")
 
     def table(self) -> dict:
         """The ``[compensation]`` table with ``delay_ms``/``amplitude_factor`` filled in."""
@@ -90,9 +88,9 @@ class SafetyLimits:
 
     def __post_init__(self) -> None:
         if not self.stroke_m > 0:
-            raise ScenarioError("safety.stroke_mm", self.stroke_m * 1e3, "must be > 0")
+            raise ParameterError("stroke_m", self.stroke_m, "must be > 0")
         if not self.max_displacement_m > 0:
-            raise ScenarioError("safety.max_displacement_m", self.max_displacement_m, "must be > 0")
+            raise ParameterError("max_displacement_m", self.max_displacement_m, "must be > 0")
 
 
 @dataclass(frozen=True)

@@ -450,8 +450,9 @@ def _support_excitation(sc: Scenario, model: StructuralModel, sweep: SineSweep,
         if len(f_ends) != len(supports):
             raise ScenarioError("excitation.support_f_end_hz", f_ends,
                                 f"need one frequency per moving support ({len(supports)})")
-        sweeps = [SineSweep(sweep.amplitude_m, sweep.f_start_hz, float(f), duration_s)
-                  for f in f_ends]
+        with renamed({"f_end_hz": "excitation.support_f_end_hz"}):
+            sweeps = [SineSweep(sweep.amplitude_m, sweep.f_start_hz, float(f), duration_s)
+                      for f in f_ends]
     pairs = list(zip(supports, sweeps, strict=True))
     n = model.n_dof
 
