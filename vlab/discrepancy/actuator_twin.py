@@ -169,13 +169,13 @@ class ActuatorTwin:
 
     def _params(self):
         from vlab.scenarios.loader import Scenario
-        from vlab.scenarios.mujoco_plant import _section
+        from vlab.scenarios.mujoco_plant import section_params
         from vlab.transfer.actuator import ActuatorParams
         from vlab.transfer.controller import ControllerParams
 
         sc = Scenario("twin", dict(self.values), "twin")
-        return _section(sc, "actuator", ActuatorParams), _section(sc, "controller",
-                                                                  ControllerParams)
+        return (section_params(sc, "actuator", ActuatorParams),
+                section_params(sc, "controller", ControllerParams))
 
     @property
     def no_load_velocity_m_s(self) -> float:

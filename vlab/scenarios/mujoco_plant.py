@@ -36,7 +36,7 @@ from vlab.core.errors import ScenarioError, renamed
 from vlab.transfer.actuator import ActuatorParams
 from vlab.transfer.controller import ControllerParams
 
-__all__ = ["MUJOCO_SCHEMA", "build_mujoco_plant"]
+__all__ = ["MUJOCO_SCHEMA", "build_mujoco_plant", "section_params"]
 
 _DISCREPANCY_KEYS = ("masses_kg", "springs_N_m", "spring_damping_N_s_m", "bearing_damping_N_s_m",
                      "coulomb_N", "hardening_N_m3", "backlash_m", "hysteresis_k_N_m",
@@ -79,7 +79,13 @@ MUJOCO_SCHEMA: dict[str, tuple[tuple[type, ...], str]] = {
 }
 
 
-def _section(sc, prefix: str, cls: type):
+def section_params(sc, prefix: str, cls: type):
+    """``cls`` built from the scenario's ``<prefix>.<field>`` keys (unset fields keep defaults).
+
+    For the plant's own parameter dataclasses (``ActuatorParams``,
+    ``ControllerParams``); an invalid value raises ``ScenarioError`` naming
+    ``<prefix>.<field>``.
+    """
     kw = {}
     for f in dataclasses.fields(cls):
         v = sc.get(f"{prefix}.{f.name}")
@@ -141,8 +147,8 @@ def build_mujoco_plant(sc, sub_step_s: float, n_interface: int,
     with renamed({"sub_step_s": ("sub_step_ms", 1e3), "force_scale": "physical.force_scale"}):
         plant = ServoHydraulicPlant(
             rig, tuple(interface), sub_step_s=sub_step_s, drives=commands,
-            actuator=_section(sc, "actuator", ActuatorParams),
-            controller=_section(sc, "controller", ControllerParams),
+            actuator=section_params(sc, "actuator", ActuatorParams),
+            controller=section_params(sc, "controller", ControllerParams),
             limits=_interlocks(sc), force_scale=force_scale, seed=int(sc.get("seed")),
         )
     K, C = rig.interface_stiffness(list(interface))  # what the specimen presents (both rigs)
