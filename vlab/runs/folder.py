@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from vlab.core.errors import ScenarioError
+from vlab.scenarios.loader import flatten
 
 __all__ = ["RUN_FILES", "RunRecord", "read_run", "toml_dump", "write_run"]
 
@@ -98,17 +99,7 @@ class RunRecord:
     @property
     def scenario_values(self) -> dict:
         """``scenario`` flattened to the dotted ``--set`` keys (``compensation.delay_ms``)."""
-        out: dict = {}
-
-        def walk(d: dict, prefix: str) -> None:
-            for k, v in d.items():
-                if isinstance(v, dict):
-                    walk(v, f"{prefix}{k}.")
-                else:
-                    out[f"{prefix}{k}"] = v
-
-        walk(self.scenario, "")
-        return out
+        return flatten(self.scenario)
 
     @property
     def status(self) -> str:

@@ -32,6 +32,7 @@ __all__ = [
     "STRING_LISTS",
     "Scenario",
     "find_scenario",
+    "flatten",
     "list_scenarios",
     "load_scenario",
     "parse_set",
@@ -95,12 +96,14 @@ def parse_set(item: str) -> tuple[str, Any]:
     return key, value
 
 
-def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
+def flatten(d: dict, prefix: str = "") -> dict[str, Any]:
+    """Nested TOML tables -> dotted keys (``{"compensation": {"delay_ms": 4}}`` ->
+    ``{"compensation.delay_ms": 4}``), the form ``--set`` and :data:`SCHEMA` use."""
     out: dict[str, Any] = {}
     for k, v in d.items():
         key = f"{prefix}{k}"
         if isinstance(v, dict):
-            out.update(_flatten(v, key + "."))
+            out.update(flatten(v, key + "."))
         else:
             out[key] = v
     return out
@@ -233,7 +236,7 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
             data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError("scenario", str(path), f"invalid TOML ({exc})") from None
-    flat = _flatten(data)
+    flat = flatten(data)
     for item in overrides or []:
         key, value = parse_set(item)
         flat[key] = value

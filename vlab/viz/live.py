@@ -17,7 +17,7 @@ run); they are in ``recording.rrd``, which every run still writes.
 (neither ``$DISPLAY`` nor ``$WAYLAND_DISPLAY`` on Linux) or when the spawn
 fails, it returns no sink and a one-line notice, and the run falls back to
 the file.  The executive never imports this module: the CLI passes the sink
-as a callable (:func:`vlab.cli.run.run_scenario`).
+as a callable (:func:`vlab.runs.run_scenario`).
 """
 
 from __future__ import annotations
