@@ -103,3 +103,29 @@ def test_linear_model_checks_its_shapes():
     assert LinearModel(A, B, C, D, dt_s=1e-3).dt_s == 1e-3
     with pytest.raises(ValueError, match="LinearModel.D has shape"):
         LinearModel(A, B, C, np.zeros((1, 1)))
+
+
+def test_an_entry_may_declare_several_parameter_tables():
+    @dataclass(frozen=True)
+    class _Limits:
+        force_kN: float = param(12.5, unit="kN", doc="force limit")
+
+    reg = Registry("test multi", key="tests.multi", prefix="tests.")
+    try:
+        reg.register("rig", _Sweep, params={"wave.": _Sweep, "interlock.": _Limits})
+        keys = reg.parameter_keys()
+        assert set(keys) == {"wave.amplitude_mm", "wave.points", "wave.shape",
+                             "interlock.force_kN"}
+        assert keys["interlock.force_kN"].describe() == "force limit, kN"
+        assert [i.name for i in reg.entry("rig").parameters()][-1] == "force_kN"
+    finally:
+        REGISTRIES.pop("test multi")
+
+
+def test_plain_dataclass_fields_are_described_by_name_and_default():
+    @dataclass(frozen=True)
+    class Plain:
+        gain: float = 11.5
+
+    (info,) = param_info(Plain)
+    assert info.describe() == "Plain.gain (default 11.5)" and info.types == (int, float)

@@ -142,6 +142,13 @@ def _types(hint: Any) -> tuple[type, ...]:
     return (object,)
 
 
+def _plain_doc(cls: type, f: dataclasses.Field, default: Any) -> str:
+    """The doc of a field made without :func:`param`: ``"Class.field (default x)"``."""
+    if f.metadata:
+        return ""
+    return f"{cls.__name__}.{f.name}" + ("" if default is None else f" (default {default!r})")
+
+
 def param_info(cls: type) -> list[ParamInfo]:
     """The :class:`ParamInfo` of every field of a parameter dataclass, in order."""
     hints = typing.get_type_hints(cls)
@@ -156,7 +163,8 @@ def param_info(cls: type) -> list[ParamInfo]:
             default = None
         out.append(ParamInfo(
             name=f.name, types=_types(hints[f.name]), default=default,
-            unit=meta.get("unit", ""), doc=meta.get("doc", ""), lo=meta.get("lo"),
+            unit=meta.get("unit", ""), doc=meta.get("doc") or _plain_doc(cls, f, default),
+            lo=meta.get("lo"),
             hi=meta.get("hi"), lo_open=meta.get("lo_open", False),
             hi_open=meta.get("hi_open", False), choices=meta.get("choices"),
         ))

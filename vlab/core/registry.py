@@ -45,9 +45,12 @@ class Entry:
         Name used in scenario files (``"newmark-explicit"``).
     factory : callable
         Class or function that builds the component.
-    params : type or None
+    params : type, mapping or None
         Parameters dataclass of the component (fields made with
-        :func:`~vlab.core.params.param`), ``None`` when it takes none.
+        :func:`~vlab.core.params.param`), ``None`` when it takes none; or,
+        for a component configured by several scenario tables (the MuJoCo
+        plant: ``rig.*``, ``actuator.*``, ``controller.*``, ``interlock.*``),
+        a mapping of absolute key prefix -> dataclass.
     doc : str
         One-line description (with the reference's equation or section).
     aliases : tuple of str
@@ -56,13 +59,26 @@ class Entry:
 
     name: str
     factory: Callable[..., Any]
-    params: type | None = None
+    params: type | Mapping[str, type] | None = None
     doc: str = ""
     aliases: tuple[str, ...] = ()
 
+    def sections(self, prefix: str = "") -> list[tuple[str, type]]:
+        """``(key prefix, dataclass)`` of every parameter table; ``prefix`` for a single one."""
+        if self.params is None:
+            return []
+        if isinstance(self.params, Mapping):
+            return list(self.params.items())
+        return [(prefix, self.params)]
+
     def parameters(self) -> list[ParamInfo]:
-        """The declared parameters (empty without a parameters dataclass)."""
-        return [] if self.params is None else param_info(self.params)
+        """The declared parameters of every table (empty without parameters)."""
+        return [info for _, cls in self.sections() for info in param_info(cls)]
+
+    def parameter_keys(self, prefix: str = "") -> dict[str, ParamInfo]:
+        """Scenario key (``prefix + field``, or each table's own prefix) -> declared parameter."""
+        return {pre + info.name: info for pre, cls in self.sections(prefix)
+                for info in param_info(cls)}
 
 
 class Registry(Mapping[str, Entry]):
@@ -168,8 +184,7 @@ class Registry(Mapping[str, Entry]):
         """
         out: dict[str, ParamInfo] = {}
         for entry in self._entries.values():
-            for info in entry.parameters():
-                key = self.prefix + info.name
+            for key, info in entry.parameter_keys(self.prefix).items():
                 if key in out and out[key].types != info.types:
                     raise ValueError(f"{self.role} parameter {key} declared with two types")
                 out.setdefault(key, info)

@@ -28,7 +28,6 @@ on a named rig configuration (:data:`vlab.rigs.configs.CONFIGS`):
 from __future__ import annotations
 
 import dataclasses
-import typing
 from collections.abc import Callable
 from typing import Any
 
@@ -36,15 +35,13 @@ from vlab.core.errors import ScenarioError, renamed
 from vlab.transfer.actuator import ActuatorParams
 from vlab.transfer.controller import ControllerParams
 
-__all__ = ["MUJOCO_SCHEMA", "build_mujoco_plant", "section_params"]
+__all__ = ["build_mujoco_plant", "section_params"]
 
 _DISCREPANCY_KEYS = ("masses_kg", "springs_N_m", "spring_damping_N_s_m", "bearing_damping_N_s_m",
                      "coulomb_N", "hardening_N_m3", "backlash_m", "hysteresis_k_N_m",
                      "hysteresis_fy_N", "gap_m", "gap_k_N_m", "gap_side")
 _SPECIMEN_KEYS = ("rig.spring_N_mm", "rig.spring_hardening_N_m3", "rig.mass_kg",
                   "rig.damping_N_s_m")
-
-_NUM = (int, float)
 
 #: InterlockLimits field -> scenario key (with the unit scale)
 _INTERLOCK_KEYS = {"stroke_m": ("interlock.stroke_mm", 1e3),
@@ -53,30 +50,6 @@ _INTERLOCK_KEYS = {"stroke_m": ("interlock.stroke_mm", 1e3),
 
 #: ``rig.config`` of the chapter 7 column rig (:class:`vlab.rigs.column.ColumnRig`).
 COLUMN = "column"
-
-
-def _field_schema(prefix: str, cls: type) -> dict[str, tuple[tuple[type, ...], str]]:
-    hints = typing.get_type_hints(cls)
-    out = {}
-    for f in dataclasses.fields(cls):
-        hint = hints[f.name]
-        types: tuple[type, ...]
-        if hint is str:
-            types = (str,)
-        elif hint is int:
-            types = (int,)
-        else:
-            types = _NUM
-        out[f"{prefix}.{f.name}"] = (types, f"{cls.__name__}.{f.name} (default {f.default!r})")
-    return out
-
-
-#: ``actuator.*`` / ``controller.*``: the fields of the plant's parameter classes
-#: (a legacy source of :mod:`vlab.scenarios.schema` until the plant registry declares them)
-MUJOCO_SCHEMA: dict[str, tuple[tuple[type, ...], str]] = {
-    **_field_schema("actuator", ActuatorParams),
-    **_field_schema("controller", ControllerParams),
-}
 
 
 def section_params(sc, prefix: str, cls: type):

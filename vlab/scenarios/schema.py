@@ -53,7 +53,6 @@ __all__ = [
     "WRITTEN",
     "CompensationSection",
     "ExcitationSection",
-    "InterlockSection",
     "Key",
     "NumericalSection",
     "OppositionSection",
@@ -78,7 +77,8 @@ _COMPONENT_MODULES = (
 
 #: roles of the registries the schema is generated from -- an explicit list, so the
 #: schema does not depend on what else happens to be imported (the rig and twin
-#: registries import MuJoCo: their keys come from the legacy sources below)
+#: registries import MuJoCo: ``rig.config`` is the MuJoCo plant's key, the twins'
+#: keys come from the legacy source below)
 _SCHEMA_ROLES = ("integrator", "numerical model", "excitation", "plant", "predictor",
                  "estimator", "outer loop", "generator", "cost model")
 
@@ -169,15 +169,6 @@ class SafetySection:
 
 
 @dataclass(frozen=True)
-class InterlockSection:
-    """``interlock.*``: the servo-hydraulic plant's interlocks (trip the hydraulics)."""
-
-    stroke_mm: float = param(STROKE_M * 1e3, unit="mm", doc="stroke interlock")
-    force_kN: float = param(12.5, unit="kN", doc="load-cell force interlock")
-    velocity_m_s: float = param(1.67, unit="m/s", doc="piston velocity interlock")
-
-
-@dataclass(frozen=True)
 class OppositionSection:
     """``opposition.*``: a second actuator opposing an open-loop test (section 4.4.9)."""
 
@@ -198,7 +189,7 @@ class TasksSection:
 _SECTIONS: tuple[tuple[str, type], ...] = (
     ("", TopLevel), ("numerical.", NumericalSection), ("physical.", PhysicalSection),
     ("excitation.", ExcitationSection), ("compensation.", CompensationSection),
-    ("safety.", SafetySection), ("interlock.", InterlockSection),
+    ("safety.", SafetySection),
     ("opposition.", OppositionSection), ("tasks.", TasksSection),
 )
 
@@ -214,27 +205,6 @@ STRING_LISTS = frozenset({"rig.interface"})
 # -------------------------------------------------------------- legacy sources
 _NUM = (int, float)
 _LIST = (list,)
-
-
-@dataclass(frozen=True)
-class _RigKeys:
-    """Until the rig / plant registry declares them (``plant = "mujoco"``)."""
-
-    config: str | None = param(None, doc="rig configuration (vlab.rigs.configs.CONFIGS name, "
-                                         "a specimen, or column)")
-    interface: list[str] = param(default_factory=lambda: ["act1"],
-                                 doc="rig actuators on the numerical interface DOFs, in order")
-    excitation_actuator: str | None = param(
-        None, doc="rig actuator applying a physical-side sine sweep (default: a spare one)")
-    spring_N_mm: float | None = param(
-        None, unit="N/mm", doc="specimen spring (spring_test: 0 = bare actuator; sdof)")
-    spring_hardening_N_m3: float | None = param(
-        None, unit="N/m^3", doc="cubic stiffening of the spring_test specimen")
-    mass_kg: float | None = param(None, unit="kg", doc="specimen mass (sdof, opposed_sdof)")
-    damping_N_s_m: float | None = param(None, unit="N s/m",
-                                        doc="specimen absolute damping (sdof)")
-    timestep_ms: float = param(0.1, unit="ms", **_POSITIVE,
-                               doc="MuJoCo physics step (divides the 0.2 ms controller period)")
 
 
 def _discrepancy_keys() -> dict[str, tuple[tuple[type, ...], str]]:
@@ -289,19 +259,15 @@ def _discrepancy_keys() -> dict[str, tuple[tuple[type, ...], str]]:
 
 
 def _legacy_sources() -> list[tuple[str, Any]]:
-    """LEGACY: keys declared here until their component's registry declares them.
+    """LEGACY: keys declared by hand until their component's registry declares them.
 
-    Each item is ``(until, source)``; ``source`` is ``(prefix, dataclass)`` or a
-    dict ``key -> (types, description)``.  A key also declared by a registry
-    must have the same types (checked at import), so the lead deletes an item
-    once its registry is merged.
+    Left: the discrepancy twins' ``rig.*`` and ``discrepancy.*`` keys (the twin
+    registry imports MuJoCo, and the carriage-rig keys take one number or one
+    per part).  Each item is ``(until, source)``; ``source`` is ``(prefix,
+    dataclass)`` or a dict ``key -> (types, description)``.  A key also declared
+    by a registry must have the same types (checked at import).
     """
-    from vlab.scenarios.mujoco_plant import MUJOCO_SCHEMA
-
     return [
-        ("until the rig / plant registry declares rig.*", ("rig.", _RigKeys)),
-        ("until the plant registry declares actuator.* / controller.* "
-         "(mujoco_plant._field_schema)", MUJOCO_SCHEMA),
         ("until the discrepancy-twin registry declares rig.* / discrepancy.*",
          _discrepancy_keys()),
     ]
@@ -363,8 +329,8 @@ def _from_registry(reg: Registry) -> list[Key]:
     infos = reg.parameter_keys()  # checks that entries agree on the types of a shared key
     used: dict[str, dict[str, Any]] = {k: {} for k in infos}
     for entry in reg.values():
-        for info in entry.parameters():
-            used[reg.prefix + info.name][entry.name] = info.default
+        for key, info in entry.parameter_keys(reg.prefix).items():
+            used[key][entry.name] = info.default
     out = []
     for key, info in infos.items():
         defaults = list(used[key].values())

@@ -13,11 +13,16 @@ cheap to import.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from vlab.core.params import param
 from vlab.core.protocols import Plant
 from vlab.core.registry import Registry
+from vlab.transfer.actuator import STROKE_M, ActuatorParams
+from vlab.transfer.controller import ControllerParams
 from vlab.transfer.plants import IdealPlant, NoPlant
 
-__all__ = ["PLANTS"]
+__all__ = ["MUJOCO_PLANT_TABLES", "PLANTS", "InterlockParams", "MujocoRigParams"]
 
 PLANTS = Registry("plant", key="plant", protocol=Plant)
 
@@ -29,7 +34,46 @@ def _servo_hydraulic(*args, **kwargs):
     return ServoHydraulicPlant(*args, **kwargs)
 
 
-PLANTS.register("mujoco", _servo_hydraulic,
+
+
+@dataclass(frozen=True)
+class MujocoRigParams:
+    """``rig.*`` of the MuJoCo plant: which rig, which actuators are the interface (chapter 3)."""
+
+    config: str | None = param(None, doc="rig configuration (vlab.rigs.configs.CONFIGS name, "
+                                         "a specimen, or column)")
+    interface: list[str] = param(default_factory=lambda: ["act1"],
+                                 doc="rig actuators on the numerical interface DOFs, in order")
+    excitation_actuator: str | None = param(
+        None, doc="rig actuator applying a physical-side sine sweep (default: a spare one)")
+    spring_N_mm: float | None = param(
+        None, unit="N/mm", doc="specimen spring (spring_test: 0 = bare actuator; sdof)")
+    spring_hardening_N_m3: float | None = param(
+        None, unit="N/m^3", doc="cubic stiffening of the spring_test specimen")
+    mass_kg: float | None = param(None, unit="kg", doc="specimen mass (sdof, opposed_sdof)")
+    damping_N_s_m: float | None = param(None, unit="N s/m",
+                                        doc="specimen absolute damping (sdof)")
+    timestep_ms: float = param(0.1, unit="ms", lo=0.0, lo_open=True,
+                               doc="MuJoCo physics step (divides the 0.2 ms controller period)")
+
+
+
+
+@dataclass(frozen=True)
+class InterlockParams:
+    """``interlock.*``: the servo-hydraulic plant's interlocks (trip the hydraulics; 3.1)."""
+
+    stroke_mm: float = param(STROKE_M * 1e3, unit="mm", doc="stroke interlock")
+    force_kN: float = param(12.5, unit="kN", doc="load-cell force interlock")
+    velocity_m_s: float = param(1.67, unit="m/s", doc="piston velocity interlock")
+
+
+#: the scenario tables of ``plant = "mujoco"`` (``actuator.*`` / ``controller.*``: every
+#: field of ActuatorParams / ControllerParams, shared by every actuator)
+MUJOCO_PLANT_TABLES = {"rig.": MujocoRigParams, "actuator.": ActuatorParams,
+                       "controller.": ControllerParams, "interlock.": InterlockParams}
+
+PLANTS.register("mujoco", _servo_hydraulic, params=MUJOCO_PLANT_TABLES,
                 doc="servo-hydraulic actuators + 8800 inner loops on a MuJoCo rig (chapter 4)")
 PLANTS.register("ideal", IdealPlant,
                 doc="perfect actuators on a linear numerical physical substructure")
