@@ -9,7 +9,7 @@ function counts the same as one at the top.  Imports by string
 The layer order, lowest first (a layer imports only layers below it):
 
 core < numerical < rigs < transfer < compensation < hybrid < analysis
-< scenarios < discrepancy < viz < runs < studies < cli
+< scenarios < discrepancy < viz < runs < margins < studies < cli
 
 Where this deviates from the table of docs/architecture.md and why:
 
@@ -21,6 +21,9 @@ Where this deviates from the table of docs/architecture.md and why:
 * ``runs`` (the run folder, :mod:`vlab.runs`) is new, below ``studies``,
   which run sets of runs through it, and ``cli``, which parses arguments
   and calls it.
+* ``margins`` (stability margins, :mod:`vlab.margins`) sits above ``runs``:
+  the measured margins are sets of runs (each its own run folder), the
+  analytical ones build a scenario's loop; ``studies`` and ``cli`` use it.
 * ``contracts`` (the checkers, ``vlab/contracts/<area>.py``) and ``data``
   (package data) are outside the order: a checker reads the layer it
   checks and that layer may call it.  They still obey the other rules.
@@ -38,7 +41,8 @@ ROOT = Path(__file__).resolve().parents[1] / "vlab"
 #: The layers, lowest first; a module of a layer imports only ``vlab.<layer>``
 #: of the same or a lower rank.
 LAYERS = ("core", "numerical", "rigs", "transfer", "compensation", "hybrid", "analysis",
-          "scenarios", "discrepancy", "viz", "runs", "studies", "cli")
+          "scenarios", "discrepancy", "viz", "runs", "margins", "studies",
+          "cli")
 RANK = {name: k for k, name in enumerate(LAYERS)}
 
 #: Subpackages outside the order (see the module docstring).
