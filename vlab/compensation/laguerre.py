@@ -158,9 +158,18 @@ class LaguerrePredictor:
         """Main-step value for the generator: ``d_des^{n+1}`` itself (m)."""
         return np.asarray(d_des_next, float).copy()
 
-    def linear_model(self):
-        """Not yet: the predictor as a linear filter for fixed delay and amplitude."""
+    def linear_model(self, delay_s=0.0, amplitude_factor=1.0):
+        """Not yet as a filter: it works at the sub-step (its state: :meth:`state_vector`)."""
         raise NotImplementedError("laguerre predictor linear model not yet implemented")
+
+    def state_vector(self) -> np.ndarray:
+        """The Laguerre filter state ``x`` (Eq. 5.5), flattened."""
+        return self.extrapolator._x.ravel().copy()
+
+    def set_state_vector(self, x: np.ndarray) -> None:
+        """Inverse of :meth:`state_vector`."""
+        ex = self.extrapolator
+        ex._x = np.asarray(x, float).reshape(ex._x.shape).copy()
 
     def substep(self, d_sub: np.ndarray, delay_s, amplitude_factor) -> np.ndarray:
         """Sub-step command ``d(t + delta) / A`` from the interpolated ``d_des`` (m)."""

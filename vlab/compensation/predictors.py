@@ -31,7 +31,7 @@ from numpy.polynomial import polynomial as npoly
 from vlab.compensation import _params
 from vlab.core.errors import ScenarioError
 from vlab.core.params import param
-from vlab.core.protocols import Predictor
+from vlab.core.protocols import LinearModel, Predictor
 from vlab.core.registry import Registry
 
 __all__ = [
@@ -188,6 +188,7 @@ class _MainStepPredictor:
 
     def __init__(self, main_step_s: float, n: int, d0: np.ndarray | None = None) -> None:
         self.T = float(main_step_s)
+        self._n = int(n)
         start = np.zeros(n) if d0 is None else np.broadcast_to(np.asarray(d0, float), (n,))
         self._hist: deque[np.ndarray] = deque(
             [start.copy() for _ in range(self.history - 1)], maxlen=self.history
@@ -216,9 +217,47 @@ class _MainStepPredictor:
         """Sub-step output: the interpolated main-step command, unchanged (m)."""
         return np.asarray(d_sub, float)
 
-    def linear_model(self):
-        """Not yet: the predictor as a linear filter for fixed delay and amplitude."""
-        raise NotImplementedError(f"{self.name} predictor linear model not yet implemented")
+    def state_vector(self) -> np.ndarray:
+        """The ``history - 1`` past desired outputs the next command uses, oldest first (m)."""
+        keep = list(self._hist)[len(self._hist) - (self.history - 1):]
+        return np.concatenate([np.ravel(h) for h in keep]) if keep else np.zeros(0)
+
+    def set_state_vector(self, x: np.ndarray) -> None:
+        """Inverse of :meth:`state_vector`."""
+        rows = np.asarray(x, float).reshape(self.history - 1, self._n)
+        self._hist.clear()
+        self._hist.extend(row.copy() for row in rows)
+
+    def linear_model(self, delay_s=0.0, amplitude_factor=1.0) -> LinearModel:
+        """The predictor as a linear filter at the main step, for a frozen estimate.
+
+        ``d_com^{n+1} = C x + D d_des^{n+1}`` with ``x`` the past desired
+        outputs (:meth:`state_vector`); built by probing the prediction rule
+        (Eq. 5.1-5.3 are linear in the history for a fixed ``delta`` and
+        ``A``).  The predictor's state is left as it was.
+
+        Parameters
+        ----------
+        delay_s : float or ndarray
+            Frozen delay estimate delta (s).
+        amplitude_factor : float or ndarray
+            Frozen amplitude factor A.
+        """
+        keep = self.state_vector()
+        nx = keep.size
+        n = np.size(self.command(np.zeros(self._n), delay_s, amplitude_factor))
+        A, B = np.zeros((nx, nx)), np.zeros((nx, n))
+        C, D = np.zeros((n, nx)), np.zeros((n, n))
+        for j in range(nx + n):
+            e = np.zeros(nx + n)
+            e[j] = 1.0
+            self.set_state_vector(e[:nx])
+            y = self.command(e[nx:], delay_s, amplitude_factor)
+            col = self.state_vector()
+            (A if j < nx else B)[:, j if j < nx else j - nx] = col
+            (C if j < nx else D)[:, j if j < nx else j - nx] = y
+        self.set_state_vector(keep)
+        return LinearModel(A, B, C, D, dt_s=self.T, inputs=("d_des_m",), outputs=("d_com_m",))
 
 
 class NoPredictor(_MainStepPredictor):

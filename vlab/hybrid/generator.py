@@ -164,6 +164,27 @@ class SubstepGenerator:
         self.late_substeps = self.extrapolated
         self.extrapolated = 0
 
+    def state_vector(self) -> np.ndarray:
+        """The four newest main-step commands and the last sub-step command (m), flattened."""
+        return np.concatenate([*self._main_d, self._last_c])
+
+    def set_state_vector(self, x: np.ndarray) -> None:
+        """Restart at ``t = 0`` from :meth:`state_vector` values.
+
+        The main points are put at ``-3T, -2T, -T, 0`` and the last sub-step
+        at ``0`` (the result of the step ending at 0 was in time): the state
+        at the start of a main step, which is what the linearised loop
+        (:mod:`vlab.hybrid.linearise`) steps from.
+        """
+        x = np.asarray(x, float).reshape(5, -1)
+        self._main_t = [-3 * self.T, -2 * self.T, -self.T, 0.0]
+        self._main_d = [row.copy() for row in x[:4]]
+        self._xe_f = self._xs_f = tuple(self._main_t)
+        self._ye = self._ys = np.array(self._main_d)
+        self._refresh()
+        self._last_t, self._last_c = 0.0, x[4].copy()
+        self.extrapolated = 0
+
     def _set_interpolation(self, late: bool) -> None:
         """Eq. (6.2): the last extrapolated sub-step replaces ``d^{N-1}`` when late."""
         if late:
@@ -263,6 +284,12 @@ class DecayingCorrectionGenerator(SubstepGenerator):
         else:
             self.correction = np.zeros_like(self._ye[0])
             self._corr_span = 0.0
+
+    def set_state_vector(self, x: np.ndarray) -> None:
+        """As :meth:`SubstepGenerator.set_state_vector`, with no correction running."""
+        super().set_state_vector(x)
+        self.correction = np.zeros_like(self._ye[0])
+        self._corr_span = 0.0
 
     def next(self, time_s: float) -> np.ndarray:
         """Command (m) at sub-step ``time_s`` (s): cubic plus the declining error share."""
