@@ -27,7 +27,7 @@ OMEGA = math.sqrt((K_NUM + K_PHYS) / M_KG)  # 44.7 rad/s
 
 
 def test_uncompensated_delay_is_negative_damping_k_tau():
-    under = critical_delay_mismatch(SDOF, span_s=5e-3, tol_s=1e-6)["under"]
+    under = critical_delay_mismatch(SDOF, span_s=5e-3, tol_s=1e-6, sides=("under",))["under"]
     tau_crit = -under.critical
     assert tau_crit == pytest.approx(C_NUM / K_PHYS, rel=0.01)  # 1.79 ms
     assert under.frequency_hz == pytest.approx(OMEGA / (2 * math.pi), rel=0.01)
@@ -68,7 +68,7 @@ def test_gain_and_phase_margins_agree_with_the_spectral_radius():
         assert (rho < 1.0) == (m["gain_margin"] > 1.0) == (m["phase_margin_deg"] > 0.0)
     # the delay margin at matched compensation is the tolerated under-compensation
     under = critical_delay_mismatch("delay-estimate", ["compensation.delay_ms=4.7"],
-                                    span_s=4e-3, tol_s=2e-5)["under"]
+                                    span_s=4e-3, tol_s=4e-5, sides=("under",))["under"]
     assert cases[4.7][1]["delay_margin_s"] == pytest.approx(-under.critical, rel=0.05)
     # the mode that goes unstable is the second mode of the 2-DOF system (7.86 Hz)
     assert under.frequency_hz == pytest.approx(7.86, abs=0.1)

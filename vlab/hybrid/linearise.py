@@ -107,7 +107,86 @@ def _one_step(exe, x: np.ndarray, u: np.ndarray | None,
     return _read(exe, st), y
 
 
-def main_step_map(exe, *, open_loop: bool = False) -> tuple[LinearModel, dict[str, int]]:
+class _Probe:
+    """Stands in for the integrator: a given target, and the completion inputs recorded."""
+
+    def __init__(self, integ, d_des: np.ndarray) -> None:
+        self._integ, self._d_des, self.inputs = integ, d_des, None
+
+    def __getattr__(self, name):
+        return getattr(self._integ, name)
+
+    def target(self, F_next: np.ndarray) -> np.ndarray:
+        d = np.zeros(self._integ.model.n_dof)
+        d[list(self._integ.model.interface_dofs)] = self._d_des
+        return d
+
+    def complete(self, f_if, d_eff, v_eff) -> None:
+        self.inputs = np.concatenate([f_if, d_eff, v_eff])
+
+
+def _integrator_part(integ, n_if: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``x' = A x + B [f, d_eff, v_eff]`` and ``d_des = C x`` of the integrator alone."""
+    iface = list(integ.model.interface_dofs)
+    zero_F = np.zeros(integ.model.n_dof)
+    integ.start(F0=zero_F, f0_if=np.zeros(n_if))
+    N = integ.state_vector().size
+    A, B, C = np.empty((N, N)), np.empty((N, 3 * n_if)), np.empty((n_if, N))
+    for j in range(N + 3 * n_if):
+        x, w = np.zeros(N), np.zeros(3 * n_if)
+        (x if j < N else w)[j if j < N else j - N] = SCALE
+        integ.set_state_vector(x)
+        d_des = integ.target(zero_F)[iface]
+        integ.complete(w[:n_if], w[n_if:2 * n_if], w[2 * n_if:])
+        if j < N:
+            A[:, j], C[:, j] = integ.state_vector() / SCALE, d_des / SCALE
+        else:
+            B[:, j - N] = integ.state_vector() / SCALE
+    return A, B, C
+
+
+def _rest_part(exe, sizes: dict[str, int]) -> tuple[np.ndarray, ...]:
+    """The loop after the integrator: ``x' = A x + B d_des``, ``[f, d, v] = C x + D d_des``."""
+    integ, n_if = exe.integ, exe.model.n_interface
+    n_i = sizes["integrator"]
+    N = sum(sizes.values()) - n_i
+    A, B = np.empty((N, N)), np.empty((N, n_if))
+    C, D = np.empty((3 * n_if, N)), np.empty((3 * n_if, n_if))
+    try:
+        for j in range(N + n_if):
+            x, d_des = np.zeros(N), np.zeros(n_if)
+            (x if j < N else d_des)[j if j < N else j - N] = SCALE
+            exe.integ = probe = _Probe(integ, d_des)
+            x1, _ = _one_step(exe, np.concatenate([np.zeros(n_i), x]), None, sizes)
+            cols = (A, C) if j < N else (B, D)
+            k = j if j < N else j - N
+            cols[0][:, k], cols[1][:, k] = x1[n_i:] / SCALE, probe.inputs / SCALE
+    finally:
+        exe.integ = integ
+    return A, B, C, D
+
+
+def _factorised(exe, sizes: dict[str, int], open_loop: bool) -> LinearModel:
+    """The map composed from the integrator and the rest of the loop (main-step schemes)."""
+    n_if = exe.model.n_interface
+    Ai, Bi, Ci = _integrator_part(exe.integ, n_if)
+    Ar, Br, Cr, Dr = _rest_part(exe, sizes)
+    f, dv = slice(0, n_if), slice(n_if, 3 * n_if)
+    Bin = Bi[:, dv] if open_loop else Bi
+    Cin, Din = (Cr[dv], Dr[dv]) if open_loop else (Cr, Dr)
+    A = np.block([[Ai + Bin @ Din @ Ci, Bin @ Cin], [Br @ Ci, Ar]])
+    dt = exe.clocks.main_step_s
+    if not open_loop:
+        return LinearModel(A, np.zeros((A.shape[0], 0)), np.zeros((0, A.shape[0])),
+                           np.zeros((0, 0)), dt_s=dt)
+    B = np.vstack([Bi[:, f], np.zeros((Ar.shape[0], n_if))])
+    C = np.hstack([Dr[f] @ Ci, Cr[f]])
+    return LinearModel(A, B, C, np.zeros((n_if, n_if)), dt_s=dt,
+                       inputs=("force_in_N",) * n_if, outputs=("force_meas_N",) * n_if)
+
+
+def main_step_map(exe, *, open_loop: bool = False,
+                  brute_force: bool = False) -> tuple[LinearModel, dict[str, int]]:
     """The loop over one main step as a discrete linear model (dt = T).
 
     Parameters
@@ -121,6 +200,12 @@ def main_step_map(exe, *, open_loop: bool = False) -> tuple[LinearModel, dict[st
         with: the model then has that force as input and the force measured
         at the end of the step as output (not for the sub-step feedback
         schemes, which use the force at every sub-step).
+    brute_force : bool
+        Step every basis vector of the whole loop state through the
+        executive.  By default, for the main-step schemes, the integrator
+        (no sub-steps) and the rest of the loop (driven by ``d_des``) are
+        built apart and composed -- the same map, at a fraction of the
+        cost; the sub-step feedback schemes always step the whole loop.
 
     Returns
     -------
@@ -141,6 +226,8 @@ def main_step_map(exe, *, open_loop: bool = False) -> tuple[LinearModel, dict[st
     force, exe.external_force = exe.external_force, (lambda t: np.zeros(exe.model.n_dof))
     try:
         sizes = loop_state_sizes(exe)
+        if not (brute_force or exe.integ.substep_feedback):
+            return _factorised(exe, sizes, open_loop), sizes
         N = sum(sizes.values())
         zero_u = np.zeros(n_if) if open_loop else None
         A, C = np.empty((N, N)), np.empty((n_if, N))

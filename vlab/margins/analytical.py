@@ -111,7 +111,7 @@ def bisect_edge(rho: Callable[[float], Mode], lo: float, hi: float, tol: float,
 
 def analytical_edge(scenario: str, key: str, lo: float, hi: float, *,
                     overrides: Sequence[str] = (), tol: float | None = None,
-                    **loop_kw) -> AnalyticalEdge:
+                    scan: int = 6, **loop_kw) -> AnalyticalEdge:
     """Predicted edge of ``key`` in ``[lo, hi]`` for ``scenario`` (with ``--set`` overrides).
 
     Parameters
@@ -127,6 +127,8 @@ def analytical_edge(scenario: str, key: str, lo: float, hi: float, *,
     tol : float, optional
         Bracket width to stop at (default 0.2 % of the range; one sub-step
         for ``main_step_ms``).
+    scan : int
+        Intervals of the first scan of the range (see :func:`bisect_edge`).
     **loop_kw
         ``transfer``, ``delay_s``, ``amplitude`` of :func:`linear_loop`.  For a
         MuJoCo plant the transfer system is identified once, for the
@@ -149,8 +151,8 @@ def analytical_edge(scenario: str, key: str, lo: float, hi: float, *,
             return linear_loop(scenario, [*base, mk.override(x)], **loop_kw).mode()
 
         near = None if mk.ratio else float(mk.base)
-        return bisect_edge(rho, lo, hi, tol, mk.snap, near=near if lo <= (near or lo) <= hi
-                           else None)
+        return bisect_edge(rho, lo, hi, tol, mk.snap, scan=scan,
+                           near=near if lo <= (near or lo) <= hi else None)
     except NotImplementedError as exc:
         return AnalyticalEdge(None, reason=f"no linear model: {exc}")
 
@@ -176,7 +178,8 @@ def _frozen_transfer(scenario: str, overrides: list[str], key: str, loop_kw: dic
 
 def critical_delay_mismatch(scenario: str, overrides: Sequence[str] = (), *,
                             amplitude: float = 1.0, span_s: float = 0.01,
-                            tol_s: float = 1e-5) -> dict[str, AnalyticalEdge]:
+                            tol_s: float = 1e-5,
+                            sides: Sequence[str] = ("under", "over")) -> dict[str, AnalyticalEdge]:
     """The delay mismatches (compensated minus actual, s) at which the loop turns unstable.
 
     The compensation is the scenario's (its delay estimate ``delta``); the
@@ -185,6 +188,8 @@ def critical_delay_mismatch(scenario: str, overrides: Sequence[str] = (), *,
     actual delay is moved up to ``delta + span_s`` (under-compensation:
     the negative damping of an uncompensated delay, Horiuchi et al. 1996)
     and down to ``max(delta - span_s, 0)`` (over-compensation).
+
+    ``sides`` selects ``"under"`` and/or ``"over"``.
 
     Returns
     -------
@@ -198,8 +203,9 @@ def critical_delay_mismatch(scenario: str, overrides: Sequence[str] = (), *,
         return linear_loop(scenario, overrides, delay_s=tau, amplitude=amplitude).mode()
 
     out = {}
-    for side, lo, hi in (("under", delta, delta + span_s),
-                         ("over", max(delta - span_s, 0.0), delta)):
+    brackets = {"under": (delta, delta + span_s), "over": (max(delta - span_s, 0.0), delta)}
+    for side in sides:
+        lo, hi = brackets[side]
         if hi <= lo:
             out[side] = AnalyticalEdge(None, reason="no room below a zero estimate")
             continue
