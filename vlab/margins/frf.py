@@ -122,6 +122,25 @@ class RationalFit:
         """Complex response at ``frequencies_hz``."""
         return rational_frf(self, frequencies_hz)
 
+    def pruned(self, limit_rad_s: float) -> RationalFit:
+        """The fit without its poles and zeros above ``limit_rad_s`` (DC gain kept).
+
+        A root far beyond the measured band (a least-squares fit often puts
+        one at 1e6 Hz) is a factor ``1 - s / r`` equal to 1 in the band;
+        dropping it lowers the order without changing the fitted response
+        there.
+        """
+        def keep(c: np.ndarray) -> np.ndarray:
+            if len(c) < 2 or c[0] == 0:
+                return c
+            r = np.roots(c[::-1])
+            r = r[np.abs(r) * self.w0_rad_s <= limit_rad_s]
+            out = np.real(np.poly(r))[::-1] if len(r) else np.ones(1)
+            return c[0] * out / out[0]
+
+        return RationalFit(self.delay_s, keep(self.numerator), keep(self.denominator),
+                           self.w0_rad_s)
+
 
 def frf_ratio(u: np.ndarray, y: np.ndarray, dt_s: float,
               band_hz: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
@@ -228,7 +247,10 @@ def fit_rational(frequencies_hz: np.ndarray, H: np.ndarray, order: tuple[int, in
     """Least-squares ``exp(-s tau) B(s/w0)/A(s/w0)`` of ``order = (zeros, poles)`` over a band.
 
     Minimises the relative complex error ``(H_fit - H) / |H|`` at every
-    measured frequency of ``band_hz`` over the delay and the coefficients
+    measured frequency of ``band_hz`` over the delay and the coefficients,
+    the delay and the denominator's coefficients bounded to ``>= 0`` (a
+    causal delay; positive coefficients are necessary for stable poles and
+    sufficient up to two, Routh-Hurwitz)
     (:func:`scipy.optimize.least_squares`, trust-region reflective), from
     the pure-delay fit and a Sanathanan-Koerner start on the response with
     that delay removed.
@@ -261,9 +283,14 @@ def fit_rational(frequencies_hz: np.ndarray, H: np.ndarray, order: tuple[int, in
         e = (model(p) - Hb) / np.abs(Hb)
         return np.concatenate([e.real, e.imag])
 
-    p0 = np.concatenate([[tau0], b0, a0[1:]])
+    # a causal delay, and a denominator with positive coefficients (necessary for
+    # stable poles, sufficient up to second order: Routh-Hurwitz)
+    p0 = np.concatenate([[max(tau0, 0.0)], b0, np.maximum(a0[1:], 1e-6)])
     scale = np.concatenate([[1e-3], np.ones(len(p0) - 1)])
-    p = least_squares(residual, p0, x_scale=scale, method="trf").x
+    lower = np.full(len(p0), -np.inf)
+    lower[0] = 0.0
+    lower[nz + 2:] = 0.0
+    p = least_squares(residual, p0, x_scale=scale, method="trf", bounds=(lower, np.inf)).x
     return RationalFit(float(p[0]), np.array(p[1: nz + 2]),
                        np.concatenate([[1.0], p[nz + 2:]]))
 
@@ -279,9 +306,9 @@ def rational_frf(fit: RationalFit, frequencies_hz: np.ndarray) -> np.ndarray:
 def _delay_ss(delay_s: float, dt_s: float):
     """``tau = (k + phi) dt`` as a shift register: ``(1 - phi) x[n-k] + phi x[n-k-1]``."""
     steps = max(delay_s, 0.0) / dt_s
-    k = int(np.floor(steps + 1e-9))
+    k = int(np.floor(steps + 1e-6))  # within 1e-6 of a sub-step: whole sub-steps
     phi = min(max(steps - k, 0.0), 1.0)
-    if phi < 1e-9:
+    if phi < 1e-6:
         phi = 0.0
     m = k + 1 if phi > 0 else k  # states z_i[n] = x[n - i], i = 1..m
     A = np.eye(m, k=-1)

@@ -60,8 +60,8 @@ AUTO_ORDERS = ((0, 0), (0, 1), (0, 2), (1, 2), (0, 3), (1, 3), (2, 3), (2, 4), (
 #: default sweep amplitude (m) when the scenario has no sine-sweep amplitude
 DEFAULT_AMPLITUDE_M = 2e-3
 
-#: raised-cosine fade at the end of the sweep, and the quiet tail after it (s)
-FADE_S, SETTLE_S = 0.1, 0.5
+#: raised-cosine fade at the end of the sweep (s)
+FADE_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -327,12 +327,12 @@ def _check_band(name: str, band, dt: float) -> tuple[float, float]:
 
 
 def sweep_command(amplitude_m: float, band_hz: tuple[float, float], duration_s: float,
-                  dt_s: float) -> np.ndarray:
+                  dt_s: float, settle_s: float = 1.0) -> np.ndarray:
     """The identification command (m) per sub-step: linear chirp, end fade, quiet tail.
 
     ``A sin(phase)`` from ``band_hz[0]`` to ``band_hz[1]`` over
     ``duration_s`` (:func:`scipy.signal.chirp`), starting at zero, faded out
-    by a raised cosine over the last :data:`FADE_S`, then :data:`SETTLE_S` of
+    by a raised cosine over the last :data:`FADE_S`, then ``settle_s`` of
     zero so the plant is at rest at the end of the record.
     """
     n = int(round(duration_s / dt_s))
@@ -340,7 +340,7 @@ def sweep_command(amplitude_m: float, band_hz: tuple[float, float], duration_s: 
     u = amplitude_m * chirp(t, band_hz[0], duration_s, band_hz[1], method="linear", phi=-90.0)
     m = min(int(round(FADE_S / dt_s)), n)
     u[n - m:] *= 0.5 * (1.0 + np.cos(np.pi * np.arange(m) / max(m, 1)))
-    return np.concatenate([u, np.zeros(int(round(SETTLE_S / dt_s)))])
+    return np.concatenate([u, np.zeros(int(round(settle_s / dt_s)))])
 
 
 def _drive(plant, u: np.ndarray, j: int, n_if: int, dt: float, actuator: str):
@@ -363,20 +363,30 @@ def _drive(plant, u: np.ndarray, j: int, n_if: int, dt: float, actuator: str):
     return res
 
 
+def _check_order(order) -> tuple[int, int] | str:
+    """``order``: ``"auto"`` or ``(zeros, poles)`` with ``0 <= zeros <= poles``."""
+    if order == "auto":
+        return order
+    if not (isinstance(order, Sequence) and not isinstance(order, str) and len(order) == 2
+            and all(isinstance(v, int) for v in order) and 0 <= order[0] <= order[1]):
+        raise ScenarioError("order", order, 'must be "auto" or (zeros, poles), '
+                            "0 <= zeros <= poles")
+    return int(order[0]), int(order[1])
+
+
 def _fit(f, H, order, fit_band, tolerance, dt) -> RationalFit:
     """The rational fit of ``order``, or with ``"auto"`` the lowest acceptable one within tolerance.
 
-    Acceptable: every pole in the left half plane and below the Nyquist
-    frequency (a pole beyond it is not identified by the sampled record).
+    Acceptable: every pole in the left half plane; poles and zeros beyond
+    the Nyquist frequency (not identified by the sampled record) are pruned
+    (:meth:`RationalFit.pruned`).
     """
     if order != "auto":
-        if not (isinstance(order, Sequence) and len(order) == 2):
-            raise ScenarioError("order", order, 'must be "auto" or (zeros, poles)')
-        return fit_rational(f, H, (int(order[0]), int(order[1])), fit_band)
+        return fit_rational(f, H, _check_order(order), fit_band)
     best, best_err = None, math.inf
     for o in AUTO_ORDERS:
-        r = fit_rational(f, H, o, fit_band)
-        if o[1] > 0 and not (r.stable and np.all(np.abs(r.poles_rad_s()) < np.pi / dt)):
+        r = fit_rational(f, H, o, fit_band).pruned(np.pi / dt)
+        if not r.stable:
             continue
         err = fit_error(H, r.response(f), f, fit_band).max
         if err <= tolerance:
@@ -396,6 +406,7 @@ def identify_transfer(
     order: str | tuple[int, int] = "auto",
     fit_band_hz: tuple[float, float] = (0.5, 10.0),
     tolerance: float = 0.03,
+    settle_s: float = 1.0,
 ) -> TransferFit:
     """Identify a scenario's transfer system from its own plant by a chirp per actuator.
 
@@ -410,18 +421,23 @@ def identify_transfer(
         ``excitation.amplitude_mm``, else 2 mm.
     band_hz : tuple of float
         Swept band (Hz), measured at every DFT bin (resolution
-        ``1 / (duration_s + 0.5 s)``).
+        ``1 / (duration_s + settle_s)``).
     duration_s : float
-        Sweep length (s) per interface actuator (plus a 0.5 s quiet tail).
+        Sweep length (s) per interface actuator (plus ``settle_s``).
     order : "auto" or tuple of int
         ``(zeros, poles)`` of the rational part, or ``"auto"``: the first of
-        :data:`AUTO_ORDERS` whose poles are stable and below the Nyquist
-        frequency with a max relative error within ``tolerance`` over
+        :data:`AUTO_ORDERS` that, with its roots beyond the Nyquist frequency
+        pruned, is stable with a max relative error within ``tolerance`` over
         ``fit_band_hz`` (else the best of them).
     fit_band_hz : tuple of float
         Band of the fit and of its error (Hz); inside ``band_hz``.
     tolerance : float
         Max relative complex error accepted by ``order="auto"`` (0.03 = 3 %).
+    settle_s : float
+        Quiet tail after the sweep (s).  The Fourier ratio is exact only if
+        the plant is at rest at the end of the record: a lightly damped
+        specimen mode rings for ``~1 / (zeta w_n)``, which leaks into the
+        force response above all (the 10-DOF tests' 151 kg mass: 1.7 s).
 
     Returns
     -------
@@ -445,8 +461,13 @@ def identify_transfer(
             and duration_s * band[0] >= 2.0):
         raise ScenarioError("duration_s", duration_s, "need at least 2 cycles of the lowest "
                             f"frequency ({2.0 / band[0]:g} s)")
+    _check_order(order)
+    if not (isinstance(tolerance, int | float) and tolerance > 0):
+        raise ScenarioError("tolerance", tolerance, "must be > 0")
     amp = _amplitude(sc, amplitude_m)
-    u = sweep_command(amp, band, float(duration_s), dt)
+    if not (isinstance(settle_s, int | float) and 0 <= settle_s < 600):
+        raise ScenarioError("settle_s", settle_s, "must be in [0, 600) s")
+    u = sweep_command(amp, band, float(duration_s), dt, float(settle_s))
     n_if = len(actuators)
     disp, force, f = [], [], None
     for j, name in enumerate(actuators):
