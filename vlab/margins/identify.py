@@ -36,6 +36,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import block_diag
 from scipy.signal import chirp
 
 from vlab.core.errors import ParameterError, ScenarioError
@@ -251,18 +252,7 @@ class TransferFit:
         """
         dt = self.sub_step_s if sub_step_s is None else sub_step_s
         parts = [ch.to_linear_model(dt) for ch in self.channels]
-        n = [p.A.shape[0] for p in parts]
-        A = np.zeros((sum(n), sum(n)))
-        B = np.zeros((sum(n), len(parts)))
-        C = np.zeros((len(parts), sum(n)))
-        D = np.zeros((len(parts), len(parts)))
-        o = 0
-        for k, p in enumerate(parts):
-            A[o:o + n[k], o:o + n[k]] = p.A
-            B[o:o + n[k], k:k + 1] = p.B
-            C[k:k + 1, o:o + n[k]] = p.C
-            D[k, k] = p.D[0, 0]
-            o += n[k]
+        A, B, C, D = (block_diag(*(getattr(p, m) for p in parts)) for m in "ABCD")
         return LinearModel(A, B, C, D, float(dt), tuple(p.inputs[0] for p in parts),
                            tuple(p.outputs[0] for p in parts))
 
@@ -361,6 +351,26 @@ def _drive(plant, u: np.ndarray, j: int, n_if: int, dt: float, actuator: str):
                             f"{res.abort_time_s:.3f} s ({res.abort_reason}); lower the "
                             "amplitude or the band")
     return res
+
+
+def _measure(plant, u: np.ndarray, actuators: list[str], dt: float, band: tuple[float, float]):
+    """The sweep on each actuator in turn: frequencies and the ``(out, in, f)`` responses.
+
+    Returns
+    -------
+    frequencies_hz, disp_frf, force_frf : ndarray
+        Command j -> LVDT i (m/m) and -> interface force i (N/m).
+    """
+    n_if = len(actuators)
+    disp = np.zeros((n_if, n_if), dtype=object)
+    force = np.zeros((n_if, n_if), dtype=object)
+    f = None
+    for j, name in enumerate(actuators):
+        res = _drive(plant, u, j, n_if, dt, name)
+        for i in range(n_if):
+            f, disp[i, j] = frf_ratio(u, res.d_act[:, i], dt, band)
+            force[i, j] = frf_ratio(u, res.force_N[:, i], dt, band)[1]
+    return (f, np.array(disp.tolist(), complex), np.array(force.tolist(), complex))
 
 
 def _check_order(order) -> tuple[int, int] | str:
@@ -468,19 +478,7 @@ def identify_transfer(
     if not (isinstance(settle_s, int | float) and 0 <= settle_s < 600):
         raise ScenarioError("settle_s", settle_s, "must be in [0, 600) s")
     u = sweep_command(amp, band, float(duration_s), dt, float(settle_s))
-    n_if = len(actuators)
-    disp, force, f = [], [], None
-    for j, name in enumerate(actuators):
-        res = _drive(plant, u, j, n_if, dt, name)
-        cols_d, cols_f = [], []
-        for i in range(n_if):
-            f, h = frf_ratio(u, res.d_act[:, i], dt, band)
-            cols_d.append(h)
-            cols_f.append(frf_ratio(u, res.force_N[:, i], dt, band)[1])
-        disp.append(cols_d)
-        force.append(cols_f)
-    disp_frf = np.transpose(np.array(disp), (1, 0, 2))  # (output, input, frequency)
-    force_frf = np.transpose(np.array(force), (1, 0, 2))
+    f, disp_frf, force_frf = _measure(plant, u, actuators, dt, band)
     sel = (f >= fit_band[0]) & (f <= fit_band[1])
     coupling = np.max(np.abs(disp_frf[:, :, sel]), axis=2)
     channels = []
