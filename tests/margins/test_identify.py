@@ -155,6 +155,11 @@ def test_delay_estimate_rig_fit():
     f = fit.frequencies_hz
     assert abs(f[np.argmax(np.abs(ch.force_measured))] - 5.9) < 0.5
     assert fit.wall_s < 30.0  # < 20 s on an idle machine (2 cores shared here)
+    # a higher order follows the control-structure interaction: a pole/zero pair at 5.9 Hz
+    dipole = fit_rational(f, ch.measured, (2, 3), (0.5, 10.0)).pruned(np.pi / fit.sub_step_s)
+    assert dipole.order == (2, 2) and dipole.stable
+    assert np.allclose(np.abs(dipole.poles_rad_s()) / (2 * np.pi), 5.9, atol=0.3)
+    assert fit_error(ch.measured, dipole.response(f), f, (0.5, 10.0)).max < 0.01
     model = fit.to_linear_model()
     assert model.inputs == ("act1_com_m",) and model.outputs == ("act1_disp_m",)
     Hd = discrete_frf(model.A, model.B, model.C, model.D, model.dt_s, f)[0, 0]
