@@ -129,7 +129,7 @@ def test_bare_actuator_delay_matches_the_chapter4_characterisation():
 
 def test_stiffer_specimen_gives_a_longer_delay():
     """Section 4.4.4: 0 -> 1 kN/mm (actuator-stiffness), same 3 mm sweep over 0.5-10 Hz."""
-    kw = {"amplitude_m": 3e-3, "band_hz": (0.5, 10.0), "duration_s": 6.0}
+    kw = {"amplitude_m": 3e-3, "band_hz": (0.5, 10.0), "duration_s": 4.0, "settle_s": 0.5}
     bare = identify_transfer("actuator-stiffness", ["rig.spring_N_mm=0.0"], **kw)
     stiff = identify_transfer("actuator-stiffness", **kw)
     tau0, tau1 = bare.delay_amplitude()[0], stiff.delay_amplitude()[0]
@@ -217,12 +217,30 @@ def test_several_actuators_need_a_channel_and_give_a_block_diagonal_model():
 
 @pytest.mark.slow
 def test_two_actuator_rig_channels_and_coupling():
-    """test-c's rig (act1 - 2.0 kN/mm - 105 kg - 2.1 kN/mm - act2): both channels and coupling."""
+    """test-c's rig (act1 - 2.0 kN/mm - 105 kg - 2.1 kN/mm - act2): both channels and coupling.
+
+    Each actuator sees the 2.0 * 2.1 / 4.1 = 1.02 kN/mm coupling when the other holds.
+    """
     fit = identify_transfer("test-c", amplitude_m=0.5e-3, band_hz=(0.5, 4.0),
                             fit_band_hz=(0.5, 4.0))
     for ch in fit.channels:
         print(f"\n{ch.actuator}: delay {ch.delay_s * 1e3:.3f} ms gain {ch.amplitude:.4f} "
               f"fit max {ch.fit_error.max:.4f}")
     print("coupling", fit.coupling)
-    assert fit.coupling[0, 1] < 0.2 and fit.coupling[1, 0] < 0.2
-    assert fit.to_linear_model().A.shape[0] > 0
+    assert fit.actuators == ("act1", "act2")
+    for ch in fit.channels:
+        assert 5.0e-3 < ch.delay_amplitude()[0] < 8.0e-3  # stiffer than actuator-stiffness
+        assert ch.fit_error.max < 0.02
+        k1 = np.abs(ch.force_measured[np.argmin(np.abs(ch.frequencies_hz - 1.0))])
+        assert k1 == pytest.approx(2.0e6 * 2.1e6 / 4.1e6, rel=0.05)
+    assert 0.01 < fit.coupling[0, 1] < 0.1 and 0.01 < fit.coupling[1, 0] < 0.1
+    model = fit.to_linear_model()
+    assert model.inputs == ("act1_com_m", "act2_com_m") and model.D.shape == (2, 2)
+
+
+@pytest.mark.slow
+def test_a_sweep_that_trips_the_plant_is_a_typed_error():
+    """test-c at its own 3 mm: the held actuator's loop goes unstable and trips an interlock."""
+    with pytest.raises(ScenarioError) as exc:
+        identify_transfer("test-c", band_hz=(0.5, 4.0), fit_band_hz=(0.5, 4.0))
+    assert exc.value.key == "amplitude_m" and "force limit" in exc.value.reason

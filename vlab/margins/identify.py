@@ -271,6 +271,11 @@ class TransferFit:
         }
 
 
+def _still(t: float) -> tuple[np.ndarray, np.ndarray]:
+    """A support motion at rest: ``t -> (disp, vel)`` (m, m/s)."""
+    return np.zeros(1), np.zeros(1)
+
+
 def _build_plant(sc) -> tuple[object, list[str]]:
     """The scenario's plant (``mujoco`` or ``ideal``) and its interface actuator names."""
     from vlab.scenarios.build import build_numerical, build_physical
@@ -283,7 +288,9 @@ def _build_plant(sc) -> tuple[object, list[str]]:
     if name == "mujoco":
         interface = sc.get("rig.interface")
         n_if = len(interface) if isinstance(interface, list) else 0
-        plant, info = build_mujoco_plant(sc, dt, n_if, None,
+        # a physical-side excitation actuator holds zero (its sweep is the test's, not ours)
+        hold = None if sc.get("rig.excitation_actuator") is None else _still
+        plant, info = build_mujoco_plant(sc, dt, n_if, hold,
                                          force_scale=float(sc.get("physical.force_scale")))
         return plant, list(info["interface"])
     if name == "ideal":
@@ -385,25 +392,27 @@ def _check_order(order) -> tuple[int, int] | str:
 
 
 def _fit(f, H, order, fit_band, tolerance, dt) -> RationalFit:
-    """The rational fit of ``order``, or with ``"auto"`` the lowest acceptable one within tolerance.
+    """The rational fit of ``order``; ``"auto"``: the lowest acceptable one within tolerance.
 
-    Acceptable: every pole in the left half plane; poles and zeros beyond
+    Without one, the pure delay and gain: a non-linear specimen or an
+    undamped mode gives no good low-order fit, and a best-of-the-rest fit
+    would be a spurious lightly damped pole.
+
+    Acceptable: proper, every pole in the left half plane; poles and zeros beyond
     the Nyquist frequency (not identified by the sampled record) are pruned
     (:meth:`RationalFit.pruned`).
     """
     if order != "auto":
         return fit_rational(f, H, _check_order(order), fit_band)
-    best, best_err = None, math.inf
+    simplest = None
     for o in AUTO_ORDERS:
         r = fit_rational(f, H, o, fit_band).pruned(np.pi / dt)
-        if not r.stable:
+        simplest = simplest or r
+        if not r.stable or r.order[0] > r.order[1]:  # unstable, or improper once pruned
             continue
-        err = fit_error(H, r.response(f), f, fit_band).max
-        if err <= tolerance:
+        if fit_error(H, r.response(f), f, fit_band).max <= tolerance:
             return r
-        if err < best_err:
-            best, best_err = r, err
-    return best
+    return simplest
 
 
 def identify_transfer(
@@ -438,7 +447,7 @@ def identify_transfer(
         ``(zeros, poles)`` of the rational part, or ``"auto"``: the first of
         :data:`AUTO_ORDERS` that, with its roots beyond the Nyquist frequency
         pruned, is stable with a max relative error within ``tolerance`` over
-        ``fit_band_hz`` (else the best of them).
+        ``fit_band_hz``; if none is, the pure delay and gain (order (0, 0)).
     fit_band_hz : tuple of float
         Band of the fit and of its error (Hz); inside ``band_hz``.
     tolerance : float
