@@ -53,7 +53,7 @@ from vlab.margins.frf import (
 )
 from vlab.scenarios.loader import load_scenario
 
-__all__ = ["AUTO_ORDERS", "ChannelFit", "TransferFit", "identify_transfer"]
+__all__ = ["AUTO_ORDERS", "ChannelFit", "TransferFit", "identify_transfer", "sweep_command"]
 
 #: ``order="auto"``: the (zeros, poles) tried, simplest first
 AUTO_ORDERS = ((0, 0), (0, 1), (0, 2), (1, 2), (0, 3), (1, 3), (2, 3), (2, 4), (3, 4))
