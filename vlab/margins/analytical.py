@@ -172,8 +172,9 @@ def _frozen_transfer(scenario: str, overrides: list[str], key: str, loop_kw: dic
     if loop_kw.get("transfer", "delay") == "identified":
         return {**loop_kw, "transfer": probe.transfer}
     fit = probe.notes.get("identified", {})
-    return {**loop_kw, "delay_s": loop_kw.get("delay_s", fit.get("delay_s")),
-            "amplitude": loop_kw.get("amplitude", fit.get("amplitude"))}
+    delay = loop_kw.get("delay_s") or np.asarray(fit.get("delay_s"), float)
+    amp = loop_kw.get("amplitude") or np.asarray(fit.get("amplitude"), float)
+    return {**loop_kw, "delay_s": delay, "amplitude": amp}
 
 
 def critical_delay_mismatch(scenario: str, overrides: Sequence[str] = (), *,

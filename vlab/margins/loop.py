@@ -176,13 +176,14 @@ def linear_loop(scenario: str, overrides: Sequence[str] = (), *,
         from vlab.margins.identify import identify_transfer
 
         fit = identify_transfer(scenario, ov)
-        notes["identified"] = fit.to_dict()
+        pairs = np.array([c.delay_amplitude() for c in fit.channels])  # option (a), per channel
+        notes["identified"] = {**fit.to_dict(), "delay_s": pairs[:, 0].tolist(),
+                               "amplitude": pairs[:, 1].tolist()}
         if transfer == "identified":
             tr = fit.to_linear_model(t)
         else:
-            d_fit, a_fit = fit.delay_amplitude()
-            tr = delay_line(d_fit if delay_s is None else delay_s,
-                            a_fit if amplitude is None else amplitude, t, n)
+            tr = delay_line(pairs[:, 0] if delay_s is None else delay_s,
+                            pairs[:, 1] if amplitude is None else amplitude, t, n)
     elif transfer == "delay":
         tr = delay_line(0.0 if delay_s is None else delay_s,
                         1.0 if amplitude is None else amplitude, t, n)
