@@ -175,7 +175,11 @@ def linear_loop(scenario: str, overrides: Sequence[str] = (), *,
                                       and (delay_s is None or amplitude is None)):
         from vlab.margins.identify import identify_transfer
 
-        fit = identify_transfer(scenario, ov)
+        try:
+            fit = identify_transfer(scenario, ov)
+        except ScenarioError as exc:  # e.g. the sweep trips an interlock of the rig
+            raise NotImplementedError(f"the transfer system could not be identified ({exc}); "
+                                      "give delay_s and amplitude") from exc
         pairs = np.array([c.delay_amplitude() for c in fit.channels])  # option (a), per channel
         notes["identified"] = {**fit.to_dict(), "delay_s": pairs[:, 0].tolist(),
                                "amplitude": pairs[:, 1].tolist()}
