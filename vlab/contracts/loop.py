@@ -211,7 +211,26 @@ def check_predictor(name: str | Callable[..., Any]) -> dict[str, str]:
     if not isinstance(pred, Predictor):
         _fail(label, "does not satisfy the Predictor protocol")
     _same(label, "a second build", _predictor_run(label, pred), _predictor_run(label, build()))
+    _predictor_linear(label, build)
     return {"linear_model": _linear_slot(label, pred)}
+
+
+def _predictor_linear(label: str, build: Callable[[], Any]) -> None:
+    """The frozen-estimate linear model (when there is one) reproduces ``command()``."""
+    delay, amp = np.full(N_IF, 8e-3), np.full(N_IF, 0.95)
+    pred = build()
+    try:
+        lm = pred.linear_model(delay_s=delay, amplitude_factor=amp)
+    except NotImplementedError:
+        return
+    x = np.zeros(lm.A.shape[0])
+    for k in range(1, 30):
+        u = _signal(k)
+        want = pred.command(u, delay, amp)
+        got = lm.C @ x + lm.D @ u
+        x = lm.A @ x + lm.B @ u
+        if not np.allclose(got, want, rtol=1e-9, atol=1e-15):
+            _fail(label, f"linear_model() differs from command() at main step {k}")
 
 
 # ----------------------------------------------------------------- estimators

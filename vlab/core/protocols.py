@@ -243,8 +243,14 @@ class Predictor(Protocol):
                 amplitude_factor: np.ndarray) -> np.ndarray:
         """Sub-step command (m) from the generator's output (identity for main-step schemes)."""
 
-    def linear_model(self) -> LinearModel:
-        """The predictor as a linear filter for fixed delay and amplitude."""
+    def linear_model(self, delay_s: Any = 0.0, amplitude_factor: Any = 1.0) -> LinearModel:
+        """The predictor as a linear filter at the main step for a frozen delay and amplitude."""
+
+    def state_vector(self) -> np.ndarray:
+        """The history the next command uses, flattened (the linearised loop's state)."""
+
+    def set_state_vector(self, x: np.ndarray) -> None:
+        """Inverse of :meth:`state_vector`."""
 
 
 @runtime_checkable
@@ -303,6 +309,12 @@ class SubstepGenerator(Protocol):
 
     def next(self, time_s: float) -> np.ndarray:
         """The command (m) at sub-step time ``time_s``."""
+
+    def state_vector(self) -> np.ndarray:
+        """Main-step points and last command (m), flattened (the linearised loop's state)."""
+
+    def set_state_vector(self, x: np.ndarray) -> None:
+        """Restart at ``t = 0`` from :meth:`state_vector` values."""
 
 
 @runtime_checkable
