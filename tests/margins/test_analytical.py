@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from vlab.compensation.predictors import make_predictor
-from vlab.margins.analytical import (analytical_edge, critical_delay_mismatch, loop_margins)
+from vlab.margins.analytical import analytical_edge, critical_delay_mismatch, loop_margins
 from vlab.margins.loop import linear_loop
 
 SDOF = str(Path(__file__).parent / "data" / "sdof-spring.toml")

@@ -325,5 +325,11 @@ class IdealPlant:
         return {}
 
     def linear_model(self):
-        """Not yet: the stability-margin analysis supplies the linear plant models."""
-        raise NotImplementedError("no linear model of the ideal plant yet")
+        """The physical substructure, supports held: ``[u, u'] -> f_if`` (continuous).
+
+        The transfer system is perfect (actual = command), so this is the
+        plant's linear model (:func:`vlab.transfer.linear.physical_model`).
+        """
+        from vlab.transfer.linear import physical_model
+
+        return physical_model(self.phys)
