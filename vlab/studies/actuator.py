@@ -153,17 +153,16 @@ def run_study(name: str, *, quick: bool = False, scheduler: str = "processes",
         Shorter sweeps (test suite).
     scheduler : str
         Dask scheduler: ``"processes"`` (default), ``"threads"`` or
-        ``"synchronous"``.
+        ``"synchronous"``, or a running scheduler's
+        address (:class:`vlab.runs.sweep.Sweep`).
     num_workers : int, optional
         Worker count (default: the machine's cores).
     """
-    import dask
+    from vlab.runs.sweep import map_cases
 
     if name not in STUDIES:
         raise ScenarioError("study", name, f"choose one of {sorted(STUDIES)}")
-    tasks = [dask.delayed(run_case)(c, quick) for c in STUDIES[name]]
-    kw = {} if num_workers is None else {"num_workers": num_workers}
-    return list(dask.compute(*tasks, scheduler=scheduler, **kw))
+    return map_cases(run_case, STUDIES[name], quick, scheduler=scheduler, workers=num_workers)
 
 
 def window_stats(result: CaseResult, frequency_hz: float, half_band_hz: float = 0.5) -> dict:

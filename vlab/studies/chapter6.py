@@ -461,7 +461,8 @@ def run_study(name: str, *, quick: bool = False, scheduler: str = "processes",
     quick : bool
         Short runs (:data:`DURATIONS_S`) for the test suite.
     scheduler : str
-        ``"processes"`` (default), ``"threads"`` or ``"synchronous"``.
+        ``"processes"`` (default), ``"threads"`` or ``"synchronous"``, or a running scheduler's
+        address (:class:`vlab.runs.sweep.Sweep`).
     num_workers : int, optional
         Worker count (default: the machine's cores).
     cases : list of Case, optional
@@ -474,15 +475,14 @@ def run_study(name: str, *, quick: bool = False, scheduler: str = "processes",
     list of HybridResult or DOFResult
         In the order of the cases.
     """
-    import dask
+    from vlab.runs.sweep import map_cases
 
     if name not in STUDIES:
         raise ScenarioError("study", name, f"choose one of {sorted(STUDIES)}")
     duration = DURATIONS_S[name][1 if quick else 0] if duration_s is None else duration_s
     fn = run_dof_case if name == "dof-scaling" else run_hybrid_case
-    tasks = [dask.delayed(fn)(c, duration) for c in (STUDIES[name] if cases is None else cases)]
-    kw = {} if num_workers is None else {"num_workers": num_workers}
-    return list(dask.compute(*tasks, scheduler=scheduler, **kw))
+    return map_cases(fn, STUDIES[name] if cases is None else cases, duration,
+                     scheduler=scheduler, workers=num_workers)
 
 
 def reference_for(run: HybridResult, scenario: str) -> Reference:

@@ -411,15 +411,16 @@ def run_study(keys: tuple[str, ...] | list[str] = STUDY, *, duration_s: float | 
     duration_s : float, optional
         Shorter runs than the 40 s record (tests).
     scheduler : str
-        ``"processes"`` (default), ``"threads"`` or ``"synchronous"``.
+        ``"processes"`` (default), ``"threads"`` or ``"synchronous"``, or a running scheduler's
+        address (:class:`vlab.runs.sweep.Sweep`).
     num_workers : int, optional
         Worker count (default: the machine's cores).
     """
-    import dask
+    from vlab.runs.sweep import map_cases
 
     for k in keys:
         if k not in CASES:
             raise ScenarioError("case", k, f"choose one of {sorted(CASES)}")
-    tasks = [dask.delayed(run_case)(CASES[k], duration_s) for k in keys]
-    kw = {} if num_workers is None else {"num_workers": num_workers}
-    return dict(zip(keys, dask.compute(*tasks, scheduler=scheduler, **kw), strict=True))
+    out = map_cases(run_case, [CASES[k] for k in keys], duration_s, scheduler=scheduler,
+                    workers=num_workers)
+    return dict(zip(keys, out, strict=True))

@@ -128,13 +128,6 @@ def validate_set(scenario: str, runs: list[SetRun]) -> None:
         build_experiment(load_scenario(scenario, list(r.overrides)))
 
 
-def _run_one(scenario: str, overrides: tuple[str, ...], out_dir: str, record: bool) -> str:
-    from vlab.runs import run_scenario
-
-    out, _ = run_scenario(scenario, list(overrides), out_dir, record=record, quiet=True)
-    return str(out)
-
-
 def run_set(scenario: str, over: list[str], *, common: list[str] | None = None,
             out_dir: str | Path | None = None, record: bool = False,
             workers: int | None = None, scheduler: str = "processes",
@@ -157,7 +150,9 @@ def run_set(scenario: str, over: list[str], *, common: list[str] | None = None,
     workers : int, optional
         Dask worker processes (default: the machine's cores).
     scheduler : str
-        Dask scheduler (``"processes"``, ``"threads"``, ``"synchronous"``).
+        ``"processes"``, ``"threads"``, ``"synchronous"`` or the address of a
+        running Dask scheduler (:class:`vlab.runs.sweep.Sweep`); a run whose
+        folder already holds it complete is not run again.
     reference : path, optional
         Run folder whose desired output gives the Eq. (5.10) denominators
         (default: the set's own poly3/constant run, if any).
@@ -172,7 +167,7 @@ def run_set(scenario: str, over: list[str], *, common: list[str] | None = None,
     ScenarioError
         For a bad key or value in any combination, before anything runs or is written.
     """
-    import dask
+    from vlab.runs.sweep import Job, run_many
 
     runs = plan_set(parse_over(over), common)
     if workers is not None and workers < 1:
@@ -184,11 +179,9 @@ def run_set(scenario: str, over: list[str], *, common: list[str] | None = None,
     default = Path("runs") / f"compare-{_safe(Path(scenario).stem)}-{stamp}"
     base = Path(out_dir) if out_dir else default
     base.mkdir(parents=True, exist_ok=True)
-    tasks = [dask.delayed(_run_one)(scenario, r.overrides, str(base / r.folder), record)
-             for r in runs]
-    kw = {} if workers is None else {"num_workers": workers}
+    jobs = [Job(scenario, tuple(r.overrides), str(base / r.folder), record) for r in runs]
     code = _code_version()  # the tree the runs start from
-    dask.compute(*tasks, scheduler=scheduler, **kw)
+    run_many(jobs, scheduler=scheduler, workers=workers)
     write_tables(base, runs, scenario=scenario, over=over, common=common, reference=reference,
                  code=code)
     from vlab.runs import write_compare
