@@ -8,14 +8,17 @@ visualisation layers it combines.
 * :func:`write_run` / :func:`read_run` -> :class:`RunRecord` -- the folder
   itself (``summary.json``, ``timeseries.npz``, ``scenario.toml``,
   ``recording.rrd``, ``report.html``), never half-written
-  (:mod:`vlab.runs.folder`);
+  (:mod:`vlab.runs.folder`); :func:`staged_folder` builds any output folder
+  the same way (hidden sibling, one ``os.replace``);
+* :mod:`vlab.runs.sweep` -- many runs on a ``dask.distributed`` cluster,
+  resumed (``vlab margins``, the studies);
 * :func:`report_run_dir`, :func:`write_compare` -- the HTML reports of run
   folders (``vlab report``, ``vlab compare DIR ...``);
 * :mod:`vlab.runs.signals` -- command/response pairs of a run or file for
   the section 4.3 characterisation (``vlab characterise``).
 """
 
-from vlab.runs.folder import RUN_FILES, RunRecord, read_run, toml_dump, write_run
+from vlab.runs.folder import RUN_FILES, RunRecord, read_run, staged_folder, toml_dump, write_run
 from vlab.runs.reports import load_run, report_run_dir, write_compare
 from vlab.runs.run import default_folder, run_data, run_scenario
 
@@ -28,6 +31,7 @@ __all__ = [
     "report_run_dir",
     "run_data",
     "run_scenario",
+    "staged_folder",
     "toml_dump",
     "write_compare",
     "write_run",

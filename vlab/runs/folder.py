@@ -37,7 +37,8 @@ import os
 import shutil
 import tomllib
 import uuid
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,7 +48,7 @@ import numpy as np
 from vlab.core.errors import ScenarioError
 from vlab.scenarios.loader import flatten
 
-__all__ = ["RUN_FILES", "RunRecord", "read_run", "toml_dump", "write_run"]
+__all__ = ["RUN_FILES", "RunRecord", "read_run", "staged_folder", "toml_dump", "write_run"]
 
 #: The files of a run folder, in the order :func:`write_run` writes them.
 RUN_FILES = ("timeseries.npz", "scenario.toml", "recording.rrd", "report.html", "summary.json")
@@ -256,3 +257,44 @@ def write_run(
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return folder
+
+
+@contextmanager
+def staged_folder(folder: str | Path, *, force: bool = False,
+                  keep: Iterable[str] = ()) -> Iterator[Path]:
+    """Build a whole output folder in a hidden sibling, then move it into place.
+
+    ``with staged_folder(out) as tmp:`` yields the temporary folder (on the
+    same filesystem); when the block ends normally it replaces ``folder`` in
+    one ``os.replace`` (an old non-empty ``folder``, allowed only with
+    ``force``, is first renamed aside and removed after), and when it raises
+    nothing is left but the old ``folder``.  The sub-folders named in
+    ``keep`` are copied from the old folder first (resuming its runs).
+
+    Raises
+    ------
+    ScenarioError
+        ``--out`` when ``folder`` is a file, or non-empty without ``force``.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ScenarioError("--out", str(folder), "is a file, not a folder")
+    full = folder.is_dir() and any(folder.iterdir())
+    if full and not force:
+        raise ScenarioError("--out", str(folder), "not empty (use --force to replace it)")
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = folder.parent / f".{folder.name}.partial-{uuid.uuid4().hex[:12]}"
+    tmp.mkdir()
+    try:
+        for name in keep if full else ():
+            if (folder / name).is_dir():
+                shutil.copytree(folder / name, tmp / name, symlinks=True)
+        yield tmp
+        old = folder.parent / f".{folder.name}.old-{uuid.uuid4().hex[:12]}"
+        if folder.exists():
+            os.replace(folder, old)
+        os.replace(tmp, folder)
+        shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise

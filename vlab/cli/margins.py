@@ -1,0 +1,195 @@
+"""``vlab margins``: the measured stability edge of a scenario key (and its 2-D map).
+
+``vlab margins SCENARIO --param KEY --range LO:HI`` bisects on full runs
+(:func:`vlab.margins.measured.measure_edge`); a second ``--param``/``--range``
+pair runs the ``--points N1,N2`` grid instead
+(:func:`vlab.margins.measured.stability_map`).  ``--out DIR`` receives
+``margins.json``, ``report.html``, ``map.csv``/``map.md``/``map.png`` (2-D)
+and the runs' own folders ``runs/<key>=<value>/``; it is built in a hidden
+sibling and moved into place when complete (``docs/margins.md``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+from vlab.core.errors import ScenarioError
+
+__all__ = ["COMMAND", "HELP", "add_arguments", "handle"]
+
+COMMAND = "margins"
+HELP = "measure the stability edge of a scenario key by bisection on full runs (or a 2-D map)"
+
+
+def add_arguments(p) -> None:
+    """Options of ``vlab margins``."""
+    p.add_argument("scenario", help="scenario name (scenarios/<name>.toml) or TOML path")
+    p.add_argument("--param", action="append", default=[], metavar="KEY", required=True,
+                   help="numeric scenario key to sweep (twice: a 2-D map)")
+    p.add_argument("--range", dest="ranges", action="append", default=[], metavar="LO:HI",
+                   required=True, help="range of the key, in its own unit (one per --param)")
+    p.add_argument("--tol", default=None, metavar="X",
+                   help="bracket width to stop at (key's unit; default 2 %% of the range)")
+    p.add_argument("--crit-bound", default=None, metavar="PCT",
+                   help="rms_crit (Eq. 5.10, %%) beyond which a completed run counts as "
+                   "unstable for critical_error (default 10)")
+    p.add_argument("--points", default="10,10", metavar="N1,N2",
+                   help="grid of a 2-D map (default 10,10)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--duration", default=None, metavar="S",
+                   help="duration_s of every run (s)")
+    p.add_argument("--out", default=None, help="output folder (default runs/margins-<scenario>-"
+                   "<UTC timestamp>)")
+    p.add_argument("--force", action="store_true",
+                   help="replace a non-empty --out (its complete runs are reused)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="running Dask scheduler (tcp://host:port), or synchronous (in this "
+                   "process); default a local cluster of one process per core")
+    p.add_argument("--workers", default=None, metavar="N", help="local worker processes")
+    p.add_argument("--sensitivity", action="store_true",
+                   help="tornado table: the edge with each assumed input perturbed")
+    p.add_argument("--quiet", action="store_true", help="no progress counter")
+
+
+def _number(name: str, text: str | None, *, positive: bool = True) -> float | None:
+    if text is None:
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        raise ScenarioError(name, text, "expected a number") from None
+    if not math.isfinite(v) or (positive and v <= 0):
+        raise ScenarioError(name, text, "must be a finite number > 0")
+    return v
+
+
+def _whole(name: str, text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise ScenarioError(name, text, "expected a whole number") from None
+
+
+def _plan(args) -> dict:
+    """Every option checked before anything runs or is written (ScenarioError otherwise)."""
+    from vlab.margins.measured import DEFAULT_CRIT_BOUND_PCT, check_param, parse_range
+
+    if len(args.param) != len(args.ranges) or len(args.param) > 2:
+        raise ScenarioError("--range", args.ranges, "give one --range per --param (one or two)")
+    overrides = list(args.overrides)
+    duration = _number("--duration", args.duration)
+    if duration is not None:
+        overrides.append(f"duration_s={duration!r}")
+    ranges = [parse_range(r) for r in args.ranges]
+    for key, (lo, hi) in zip(args.param, ranges, strict=True):
+        check_param(args.scenario, key, lo, hi, overrides)
+    tol = _number("--tol", args.tol)
+    if tol is not None and len(ranges) == 1 and not tol < ranges[0][1] - ranges[0][0]:
+        raise ScenarioError("--tol", args.tol, "must be < the range width")
+    bound = _number("--crit-bound", args.crit_bound)
+    points = [_whole("--points", p) for p in str(args.points).split(",")]
+    if len(args.param) == 2 and (len(points) != 2 or min(points) < 2):
+        raise ScenarioError("--points", args.points, "expected N1,N2, each >= 2")
+    workers = None if args.workers is None else _whole("--workers", args.workers)
+    sensitivity = None
+    if args.sensitivity:
+        if len(args.param) != 1:
+            raise ScenarioError("--sensitivity", True, "only with one --param (a 1-D edge)")
+        try:
+            from vlab.margins import sensitivity
+        except ImportError:
+            raise ScenarioError("--sensitivity", True, "vlab.margins.sensitivity is not "
+                                "available in this version") from None
+    return {"overrides": overrides, "ranges": ranges, "tol": tol, "workers": workers,
+            "bound": DEFAULT_CRIT_BOUND_PCT if bound is None else bound, "points": points,
+            "sensitivity": sensitivity}
+
+
+def handle(args) -> int:
+    """CLI handler of ``vlab margins``."""
+    from vlab.margins.measured import measure_edge, stability_map
+    from vlab.margins.output import analytical_for, prepare_out, staged, write_outputs
+    from vlab.runs.sweep import Sweep
+
+    plan = _plan(args)
+    out = prepare_out(args.out, args.scenario, force=args.force)
+    sweep = Sweep(args.scheduler, plan["workers"], progress=not args.quiet)  # connects: checked
+    with sweep, staged(out, force=args.force) as tmp:
+        runs_dir = tmp / "runs"
+        if len(args.param) == 1:
+            (lo, hi), key = plan["ranges"][0], args.param[0]
+            edge = measure_edge(args.scenario, key, lo, hi, sweep=sweep, runs_dir=runs_dir,
+                                overrides=plan["overrides"], tol=plan["tol"],
+                                crit_bound=plan["bound"])
+            res = {"scenario": args.scenario, **edge.to_dict()}
+            res.update(analytical_for(args.scenario, key, lo, hi, plan["overrides"]))
+            if plan["sensitivity"] is not None:
+                res["sensitivity"] = _tornado(plan, args, sweep, tmp)
+        else:
+            (k1, k2), (r1, r2), (n1, n2) = args.param, plan["ranges"], plan["points"]
+            m = stability_map(args.scenario, (k1, r1, n1), (k2, r2, n2), sweep=sweep,
+                              runs_dir=runs_dir, overrides=plan["overrides"],
+                              crit_bound=plan["bound"])
+            res = _map_result(args.scenario, m, plan["overrides"])
+        write_outputs(tmp, res)
+    _print(res, out)
+    return 0
+
+
+def _map_result(scenario: str, m, overrides: list[str]) -> dict:
+    from vlab.margins.output import analytical_for
+
+    d = m.to_dict()
+    k1, k2 = m.keys
+    lo, hi = d["values1"][0], d["values1"][-1]
+    rows = [analytical_for(scenario, k1, lo, hi, [*overrides, f"{k2}={v!r}"])
+            for v in m.values2]
+    return {"scenario": scenario, "param": [k1, k2],
+            "range": [[d["values1"][0], d["values1"][-1]], [d["values2"][0], d["values2"][-1]]],
+            "critical": d["row_edges"], "critical_error": d["row_edges_error"],
+            "stable_side": None, "crit_bound_pct": d["crit_bound_pct"],
+            "definition": d["definition"], "analytical": rows[0]["analytical"],
+            "analytical_reason": rows[0].get("analytical_reason"),
+            "analytical_rows": [(r["analytical"] or {}).get("critical") for r in rows],
+            "map": {k: d[k] for k in ("scenario", "keys", "values1", "values2", "stable",
+                                      "within_bound", "row_edges", "row_edges_error",
+                                      "crit_bound_pct")},
+            "runs": d["runs"]}
+
+
+def _tornado(plan: dict, args, sweep, tmp: Path) -> list[dict]:
+    """The tornado table of :func:`vlab.margins.sensitivity.tornado`, one measured edge per row."""
+    from vlab.margins.measured import measure_edge
+    from vlab.margins.output import row_dict
+
+    sens = plan["sensitivity"]
+    (lo, hi), key = plan["ranges"][0], args.param[0]
+    count = iter(range(1_000_000))
+
+    def edge_fn(overrides: list[str]) -> float | None:
+        return measure_edge(args.scenario, key, lo, hi, sweep=sweep,
+                            runs_dir=tmp / "sensitivity" / f"case-{next(count):03d}",
+                            overrides=[*plan["overrides"], *overrides], tol=plan["tol"],
+                            crit_bound=plan["bound"]).critical
+
+    return [row_dict(r) for r in sens.tornado(edge_fn, list(plan["overrides"]))]
+
+
+def _print(res: dict, out: Path) -> None:
+    if isinstance(res["param"], list):
+        edges = ", ".join("-" if e is None else f"{e:.4g}" for e in res["critical"])
+        print(f"{res['scenario']}: row edges of {res['param'][0]} = [{edges}] -> {out}")
+        return
+    an = (res.get("analytical") or {}).get("critical")
+    line = (f"{res['scenario']}: {res['param']} edge = "
+            f"{'none' if res['critical'] is None else format(res['critical'], '.4g')} "
+            f"(stable {res['stable_side'] or '-'}), analytical "
+            f"{'n/a' if an is None else format(an, '.4g')}, {len(res['runs'])} runs -> {out}")
+    if res.get("message"):
+        line += f"\n  {res['message']}"
+    if res.get("sensitivity"):
+        line += "\n" + json.dumps(res["sensitivity"])
+    print(line, file=sys.stdout)

@@ -1,0 +1,420 @@
+"""Measured stability margins: the edge of a scenario key found on full simulated runs.
+
+The analytical edge (:mod:`vlab.margins.analytical`) is a prediction from
+the linearised loop; this module *measures* it, as a laboratory would, by
+running the whole test -- MuJoCo rig, modelled servo-hydraulics, friction,
+interlocks, delay compensation of chapter 5 of the reference thesis
+(Oxford, multi-axis real-time substructure testing) -- at values of one
+numeric key and bisecting on the verdict.
+
+Definition of *unstable* (:data:`UNSTABLE`), one verdict per run:
+
+1. **aborted** -- the primary verdict: the run ended ``status = "aborted"``
+   (a modelled interlock -- stroke, force, velocity -- or the divergence
+   detection of the executive tripped), or its ``summary.json`` says
+   ``stable = false``.  Its edge is ``critical``.
+2. **beyond the error bound** -- the run completed but its Eq. (5.10)
+   ``rms_crit`` (largest over the interface actuators, percent) exceeds
+   ``crit_bound`` (:data:`DEFAULT_CRIT_BOUND_PCT`), or the run aborted.
+   Its edge is ``critical_error``; it lies on the stable side of
+   ``critical`` or at it (an aborted run is beyond the bound too).
+
+Search (section 5.3's comparison of schemes turned into a search): both
+ends of the range are run; when their verdicts differ the bracket is cut
+by *k-section* -- ``k`` equally spaced interior points per round, ``k`` the
+cluster's workers, run in parallel on :class:`vlab.runs.sweep.Sweep` --
+until it is narrower than ``tol``; ``critical`` is the middle of the last
+bracket ``(last stable value, first unstable value)``.  Verdicts are assumed monotone
+in the key; the first change seen from the stable end is kept and
+``non_monotone`` says when a later run changed back.  Equal verdicts at
+both ends: no edge in the range (``critical = None`` and a message).
+
+:func:`stability_map` runs a grid of two keys and gives each row's edge
+along the first key.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from vlab.core.errors import ScenarioError
+from vlab.runs.sweep import Job, Sweep, folder_name
+
+__all__ = [
+    "DEFAULT_CRIT_BOUND_PCT",
+    "NON_PHYSICAL",
+    "UNSTABLE",
+    "MeasuredEdge",
+    "RunPoint",
+    "StabilityMap",
+    "check_param",
+    "default_tol",
+    "measure_edge",
+    "parse_range",
+    "run_point",
+    "stability_map",
+]
+
+#: Eq. (5.10) rms criterion (percent) beyond which a completed run counts as
+#: unstable for ``critical_error``.  Well-compensated runs of the reference's
+#: Tables 5.1-5.10 sit near 1 %; 10 % is an order of magnitude worse -- the
+#: interface then no longer follows the numerical model closely enough for
+#: the test to stand for the emulated structure (section 4.2 calls such a
+#: run "highly inaccurate").
+DEFAULT_CRIT_BOUND_PCT = 10.0
+
+#: the definition of unstable written into every result
+UNSTABLE = ("unstable = the run aborted (interlock or divergence detection; critical), or, for "
+            "critical_error, aborted or its Eq. (5.10) rms_crit exceeded crit_bound_pct")
+
+#: keys that cannot change a run's stability: bookkeeping, not physics
+NON_PHYSICAL = ("name", "description", "record.", "output")
+
+
+@dataclass(frozen=True)
+class RunPoint:
+    """The verdict of one run at one value of the key.
+
+    Attributes
+    ----------
+    value : float
+        The key's value (its own unit).
+    stable : bool
+        Not aborted (verdict 1 of the module docstring).
+    within_bound : bool
+        Stable and ``rms_crit <= crit_bound`` (verdict 2; a run without an
+        rms criterion counts as within).
+    reason : str or None
+        The abort reason, or the bound exceeded.
+    status : str
+        ``completed`` / ``aborted``.
+    t_abort_s : float or None
+        Simulated time of the abort (s).
+    rms_crit : float or None
+        Largest Eq. (5.10) rms criterion over the interface actuators (%).
+    folder : str
+        The run folder.
+    reused : bool
+        The folder already held the run (resume).
+    """
+
+    value: float
+    stable: bool
+    within_bound: bool
+    reason: str | None
+    status: str
+    t_abort_s: float | None
+    rms_crit: float | None
+    folder: str
+    reused: bool = False
+
+    def to_dict(self) -> dict:
+        """JSON-ready dictionary."""
+        return asdict(self)
+
+
+def run_point(value: float, summary: dict, folder: str, crit_bound: float,
+              reused: bool = False) -> RunPoint:
+    """The verdicts of one run's ``summary.json`` (definition in the module docstring)."""
+    aborted = summary.get("status") == "aborted" or summary.get("stable") is False
+    crits = [a.get("rms_crit") for a in summary.get("actuators", {}).values()]
+    crits = [float(c) for c in crits if c is not None and math.isfinite(c)]
+    rms = max(crits) if crits else None
+    reason = summary.get("abort_reason") or ("response diverged" if aborted else None)
+    within = not aborted and (rms is None or rms <= crit_bound)
+    if not aborted and not within:
+        reason = f"rms_crit {rms:.3g} % > {crit_bound:g} %"
+    t_abort = summary.get("abort_time_s") if aborted else None
+    return RunPoint(float(value), not aborted, within, reason, str(summary.get("status")),
+                    None if t_abort is None else float(t_abort), rms, str(folder), reused)
+
+
+@dataclass
+class MeasuredEdge:
+    """The measured edge of one key (see the module docstring for the definitions)."""
+
+    scenario: str
+    param: str
+    range: tuple[float, float]
+    tol: float
+    crit_bound_pct: float
+    critical: float | None
+    stable_side: str | None
+    bracket: tuple[float, float] | None
+    critical_error: float | None
+    stable_side_error: str | None
+    bracket_error: tuple[float, float] | None
+    message: str | None
+    non_monotone: bool
+    rounds: int
+    runs: list[RunPoint] = field(default_factory=list)
+    definition: str = UNSTABLE
+
+    def to_dict(self) -> dict:
+        """JSON-ready dictionary (``runs`` sorted by value)."""
+        d = asdict(self)
+        d["runs"] = [r.to_dict() for r in sorted(self.runs, key=lambda r: r.value)]
+        return d
+
+
+# ----------------------------------------------------------------- input checks
+def parse_range(text: str, name: str = "--range") -> tuple[float, float]:
+    """``"LO:HI"`` -> ``(lo, hi)``, finite, ``lo < hi`` (else :class:`ScenarioError`)."""
+    parts = str(text).split(":")
+    try:
+        lo, hi = (float(p) for p in parts) if len(parts) == 2 else (None, None)
+    except ValueError:
+        lo, hi = None, None
+    if lo is None or not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ScenarioError(name, text, "expected LO:HI, two finite numbers")
+    if not lo < hi:
+        raise ScenarioError(name, text, "LO must be < HI")
+    return lo, hi
+
+
+def default_tol(lo: float, hi: float) -> float:
+    """2 % of the range: about six bisection rounds (three k-section rounds on two workers)."""
+    return 0.02 * (hi - lo)
+
+
+def _selected(sc, key_info) -> tuple[str, str] | None:
+    """``(selector key, selected entry)`` of the registry a key's parameters belong to."""
+    from vlab.core.registry import REGISTRIES
+
+    role = key_info.source.removeprefix("registry ")
+    reg = REGISTRIES.get(role) if key_info.source.startswith("registry ") else None
+    if reg is None or not key_info.used_by:
+        return None
+    from vlab.scenarios.schema import FIELD_DEFAULTS
+
+    return reg.key, str(sc.get(reg.key, FIELD_DEFAULTS.get(reg.key)))
+
+
+def check_param(scenario: str, key: str, lo: float, hi: float,
+                overrides: Sequence[str] = ()) -> bool:
+    """Refuse a key that cannot be swept; returns whether it is a whole-number key.
+
+    The rule: the key must be a scenario key (:data:`vlab.scenarios.schema.KEYS`)
+    of a number type; not bookkeeping (:data:`NON_PHYSICAL`: ``name``,
+    ``description``, ``record.*``, ``output*``); not a parameter of a
+    component the scenario does not use (a registry entry's key whose entry is
+    not selected, e.g. ``compensation.lsq_order`` with ``poly3``, or
+    ``physical.*`` on a plant other than ``ideal``); and the experiment must
+    build at both ends of the range (bounds of the key).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the key (or ``--range``) and the value.
+    """
+    from vlab.scenarios.build import build_experiment
+    from vlab.scenarios.loader import load_scenario
+    from vlab.scenarios.schema import KEYS
+
+    if key not in KEYS:
+        raise ScenarioError("--param", key, "unknown scenario key")
+    if key.startswith(NON_PHYSICAL):
+        raise ScenarioError("--param", key, "bookkeeping key: it cannot change stability")
+    types = set(KEYS[key].info.types)
+    if bool in types or not types <= {int, float}:
+        raise ScenarioError("--param", key, "not a numeric key")
+    whole = types == {int}
+    sc = load_scenario(scenario, list(overrides))
+    sel = _selected(sc, KEYS[key])
+    if sel is not None and sel[1] not in KEYS[key].used_by:
+        raise ScenarioError("--param", key, f"unused by this scenario ({sel[0]} = {sel[1]!r}; "
+                            f"used by {', '.join(KEYS[key].used_by)}): it cannot change stability")
+    if key.startswith("physical.") and sc.get("plant", "mujoco") != "ideal":
+        raise ScenarioError("--param", key, "physical.* is used only with plant = \"ideal\"")
+    for v in (lo, hi):
+        build_experiment(load_scenario(scenario, [*overrides, _set(key, v, whole)]))
+    return whole
+
+
+def _set(key: str, value: float, whole: bool) -> str:
+    return f"{key}={int(round(value))}" if whole else f"{key}={float(value)!r}"
+
+
+def _clean(value: float, whole: bool) -> float:
+    """A value as run and named: whole numbers rounded, others to 6 significant digits."""
+    return float(round(value)) if whole else float(f"{value:.6g}")
+
+
+# -------------------------------------------------------------------- bisection
+def _bracket(points: dict[float, RunPoint], attr: str):
+    """``(stable_side, (stable value, unstable value) or None, non_monotone)``."""
+    xs = sorted(points)
+    ok = [getattr(points[x], attr) for x in xs]
+    if ok[0] == ok[-1]:
+        return None, None, False
+    side = "below" if ok[0] else "above"
+    order = range(len(xs)) if side == "below" else range(len(xs) - 1, -1, -1)
+    order = list(order)
+    first = next(i for i, j in enumerate(order) if not ok[j])
+    a, b = xs[order[first - 1]], xs[order[first]]
+    non_monotone = any(ok[j] for j in order[first:])
+    return side, (a, b), non_monotone
+
+
+def _points(br: tuple[float, float], k: int, whole: bool) -> list[float]:
+    a, b = sorted(br)
+    return [_clean(v, whole) for v in np.linspace(a, b, k + 2)[1:-1]]
+
+
+def _evaluate(sweep: Sweep, scenario: str, key: str, values: list[float], whole: bool,
+              overrides: Sequence[str], runs_dir: Path, crit_bound: float) -> list[RunPoint]:
+    jobs = [Job(scenario, (*overrides, _set(key, v, whole)), str(runs_dir / folder_name(key, v)))
+            for v in values]
+    return [run_point(v, r.summary, r.job.folder, crit_bound, r.reused)
+            for v, r in zip(values, sweep.run(jobs), strict=True)]
+
+
+def measure_edge(scenario: str, key: str, lo: float, hi: float, *, sweep: Sweep,
+                 runs_dir: str | Path, overrides: Sequence[str] = (), tol: float | None = None,
+                 crit_bound: float = DEFAULT_CRIT_BOUND_PCT, k: int | None = None
+                 ) -> MeasuredEdge:
+    """Measure the edge of ``key`` in ``[lo, hi]`` by k-section on full runs.
+
+    Parameters
+    ----------
+    scenario : str
+        Scenario name or TOML path.
+    key : str
+        Numeric scenario key (:func:`check_param` states which are accepted).
+    lo, hi : float
+        The range, in the key's own unit.
+    sweep : Sweep
+        The open cluster the runs go to.
+    runs_dir : path
+        Parent of the run folders ``<key>=<value>`` (resumed when present).
+    overrides : sequence of str
+        ``KEY=VALUE`` overrides common to every run.
+    tol : float, optional
+        Bracket width at which to stop (key's unit; default :func:`default_tol`).
+    crit_bound : float
+        Bound on ``rms_crit`` (%) of the second verdict.
+    k : int, optional
+        Interior points per round (default: the cluster's workers; 1 is bisection).
+
+    Returns
+    -------
+    MeasuredEdge
+    """
+    whole = check_param(scenario, key, lo, hi, overrides)
+    tol = default_tol(lo, hi) if tol is None else float(tol)
+    if not (math.isfinite(tol) and 0 < tol < hi - lo):
+        raise ScenarioError("--tol", tol, f"must be > 0 and < the range width {hi - lo:g}")
+    tol = max(tol, 1.0) if whole else tol
+    k = k or sweep.n_workers
+    runs_dir = Path(runs_dir)
+    points: dict[float, RunPoint] = {}
+    todo, rounds = [_clean(lo, whole), _clean(hi, whole)], 0
+    while todo:
+        for p in _evaluate(sweep, scenario, key, todo, whole, overrides, runs_dir, crit_bound):
+            points[p.value] = p
+        rounds += 1
+        todo = []
+        for attr in ("stable", "within_bound"):
+            _, br, _ = _bracket(points, attr)
+            if br is not None and abs(br[1] - br[0]) > tol:
+                todo += [v for v in _points(br, k, whole) if v not in points and v not in todo]
+    return _edge(scenario, key, (lo, hi), tol, crit_bound, points, rounds)
+
+
+def _edge(scenario, key, rng, tol, crit_bound, points, rounds) -> MeasuredEdge:
+    side, br, nm1 = _bracket(points, "stable")
+    side_e, br_e, nm2 = _bracket(points, "within_bound")
+    message = None
+    if br is None:
+        verdict = "stable" if points[min(points)].stable else "aborted"
+        message = f"no abort edge in [{rng[0]:g}, {rng[1]:g}]: both ends {verdict}"
+    return MeasuredEdge(
+        scenario, key, (float(rng[0]), float(rng[1])), float(tol), float(crit_bound),
+        None if br is None else float(np.mean(br)), side, br,
+        None if br_e is None else float(np.mean(br_e)), side_e, br_e, message,
+        bool(nm1 or nm2), rounds, list(points.values()))
+
+
+# -------------------------------------------------------------------- 2-D map
+@dataclass
+class StabilityMap:
+    """A grid of verdicts over two keys.
+
+    Attributes
+    ----------
+    keys : tuple of str
+        ``(key1, key2)``: key1 along the columns, key2 along the rows.
+    values1, values2 : list of float
+        Grid values of each key.
+    stable : list of list of bool
+        ``stable[i][j]``: verdict 1 at ``(values1[j], values2[i])``.
+    within_bound : list of list of bool
+        Verdict 2 at the same points.
+    row_edges : list of float or None
+        Each row's abort edge along key1 (middle of the first change from
+        the stable end), ``None`` when the row has none.
+    runs : list of RunPoint
+        Every run (``value`` is key1's; the folder names both).
+    """
+
+    scenario: str
+    keys: tuple[str, str]
+    values1: list[float]
+    values2: list[float]
+    stable: list[list[bool]]
+    within_bound: list[list[bool]]
+    row_edges: list[float | None]
+    row_edges_error: list[float | None]
+    crit_bound_pct: float
+    runs: list[RunPoint] = field(default_factory=list)
+    definition: str = UNSTABLE
+
+    def to_dict(self) -> dict:
+        """JSON-ready dictionary."""
+        d = asdict(self)
+        d["runs"] = [r.to_dict() for r in self.runs]
+        return d
+
+
+def stability_map(scenario: str, axis1: tuple[str, tuple[float, float], int],
+                  axis2: tuple[str, tuple[float, float], int], *, sweep: Sweep,
+                  runs_dir: str | Path, overrides: Sequence[str] = (),
+                  crit_bound: float = DEFAULT_CRIT_BOUND_PCT) -> StabilityMap:
+    """Run the ``n1 x n2`` grid of two keys (each axis ``(key, (lo, hi), n)``, n >= 2).
+
+    Every grid point is one full run (folder ``<key2>=<v2>,<key1>=<v1>``
+    under ``runs_dir``, resumed when present), all submitted at once.
+    """
+    axes = []
+    for name, (key, (lo, hi), n) in (("--points", axis1), ("--points", axis2)):
+        if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+            raise ScenarioError(name, n, f"grid of {key} needs a whole number >= 2 of points")
+        whole = check_param(scenario, key, lo, hi, overrides)
+        axes.append((key, [_clean(v, whole) for v in np.linspace(lo, hi, n)], whole))
+    (k1, v1, w1), (k2, v2, w2) = axes
+    if k1 == k2:
+        raise ScenarioError("--param", k2, "the two keys of a map must differ")
+    runs_dir = Path(runs_dir)
+    flat = [(a, b) for b in v2 for a in v1]  # row by row: key2 slowest
+    jobs = [Job(scenario, (*overrides, _set(k2, b, w2), _set(k1, a, w1)),
+                str(runs_dir / f"{folder_name(k2, b)},{folder_name(k1, a)}")) for a, b in flat]
+    runs = [run_point(a, r.summary, r.job.folder, crit_bound, r.reused)
+            for (a, _), r in zip(flat, sweep.run(jobs), strict=True)]
+    n1 = len(v1)
+    rows = [runs[i * n1:(i + 1) * n1] for i in range(len(v2))]
+    stable = [[p.stable for p in row] for row in rows]
+    within = [[p.within_bound for p in row] for row in rows]
+    edges = [_row_edge(row, "stable") for row in rows]
+    edges_e = [_row_edge(row, "within_bound") for row in rows]
+    return StabilityMap(scenario, (k1, k2), v1, v2, stable, within, edges, edges_e,
+                        float(crit_bound), runs)
+
+
+def _row_edge(row: list[RunPoint], attr: str) -> float | None:
+    _, br, _ = _bracket({p.value: p for p in row}, attr)
+    return None if br is None else float(np.mean(br))
