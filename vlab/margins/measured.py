@@ -28,6 +28,8 @@ bracket ``(last stable value, first unstable value)``.  Verdicts are assumed mon
 in the key; the first change seen from the stable end is kept and
 ``non_monotone`` says when a later run changed back.  Equal verdicts at
 both ends: no edge in the range (``critical = None`` and a message).
+The run folders are written without their ``report.html`` (``vlab report
+DIR`` writes it): drawing it costs more than a short run.
 
 :func:`stability_map` runs a grid of two keys and gives each row's edge
 along the first key.
@@ -268,8 +270,8 @@ def _points(br: tuple[float, float], k: int, whole: bool) -> list[float]:
 
 def _evaluate(sweep: Sweep, scenario: str, key: str, values: list[float], whole: bool,
               overrides: Sequence[str], runs_dir: Path, crit_bound: float) -> list[RunPoint]:
-    jobs = [Job(scenario, (*overrides, _set(key, v, whole)), str(runs_dir / folder_name(key, v)))
-            for v in values]
+    jobs = [Job(scenario, (*overrides, _set(key, v, whole)), str(runs_dir / folder_name(key, v)),
+                report=False) for v in values]
     return [run_point(v, r.summary, r.job.folder, crit_bound, r.reused)
             for v, r in zip(values, sweep.run(jobs), strict=True)]
 
@@ -402,7 +404,8 @@ def stability_map(scenario: str, axis1: tuple[str, tuple[float, float], int],
     runs_dir = Path(runs_dir)
     flat = [(a, b) for b in v2 for a in v1]  # row by row: key2 slowest
     jobs = [Job(scenario, (*overrides, _set(k2, b, w2), _set(k1, a, w1)),
-                str(runs_dir / f"{folder_name(k2, b)},{folder_name(k1, a)}")) for a, b in flat]
+                str(runs_dir / f"{folder_name(k2, b)},{folder_name(k1, a)}"), report=False)
+            for a, b in flat]
     runs = [run_point(a, r.summary, r.job.folder, crit_bound, r.reused)
             for (a, _), r in zip(flat, sweep.run(jobs), strict=True)]
     n1 = len(v1)

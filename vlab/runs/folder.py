@@ -165,13 +165,14 @@ def _put(folder: Path, name: str, write: Callable[[Path], Any]) -> None:
 
 def _write_files(folder: Path, summary: dict, data: dict, scenario_text: str,
                  recording: Callable[[Path], Any] | None,
-                 report: Callable[[Path], Any]) -> None:
+                 report: Callable[[Path], Any] | None) -> None:
     """Every file of :data:`RUN_FILES` into ``folder``, each atomically, ``summary.json`` last."""
     _put(folder, "timeseries.npz", lambda p: np.savez_compressed(p, **data))
     _put(folder, "scenario.toml", lambda p: p.write_text(scenario_text))
     if recording is not None:
         _put(folder, "recording.rrd", recording)
-    _put(folder, "report.html", report)
+    if report is not None:
+        _put(folder, "report.html", report)
     _put(folder, "summary.json", lambda p: p.write_text(json.dumps(summary, indent=2) + "\n"))
 
 
@@ -200,6 +201,7 @@ def write_run(
     record: bool = True,
     record_rate_hz: float | None = None,
     rig: Any = None,
+    report: bool = True,
 ) -> Path:
     """Write a complete run folder (see the module docstring for the files and atomicity).
 
@@ -223,6 +225,9 @@ def write_run(
     rig : optional
         The plant, replayed in 3D by the recording
         (:func:`vlab.viz.recording.write_recording`).
+    report : bool
+        Write ``report.html`` (``vlab report DIR`` writes it later; sweeps
+        of many runs may leave it out: it costs more than a short run).
 
     Returns
     -------
@@ -239,10 +244,11 @@ def write_run(
         write_recording(path, data, actuator_names, dof_names, record_rate_hz=record_rate_hz,
                         rig=rig, summary=summary)
 
-    def report(path: Path) -> None:
+    def html(path: Path) -> None:
         write_report(path, summary, data, actuator_names)
 
-    files = (summary, data, scenario_text, recording if record else None, report)
+    files = (summary, data, scenario_text, recording if record else None,
+             html if report else None)
     if not _movable(folder):
         (folder / "summary.json").unlink(missing_ok=True)  # incomplete until written again
         _write_files(folder, *files)

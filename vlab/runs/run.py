@@ -80,6 +80,7 @@ def run_scenario(
     quiet: bool = True,
     live: Callable[[float, dict], None] | None = None,
     label: str | None = None,
+    report: bool = True,
 ) -> tuple[Path, dict]:
     """Run a scenario and write its run folder; returns ``(folder, summary)``.
 
@@ -106,6 +107,8 @@ def run_scenario(
         :class:`vlab.viz.live.LiveSink`.
     label : str, optional
         Name shown by the progress bar (default the scenario name).
+    report : bool
+        Write ``report.html`` (:func:`vlab.runs.folder.write_run`).
 
     Raises
     ------
@@ -130,5 +133,5 @@ def run_scenario(
     data = run_data(result, exp.actuator_names, exp.dof_names)
     write_run(out, summary, data, scenario.nested(), actuator_names=exp.actuator_names,
               dof_names=exp.dof_names, record=record, record_rate_hz=record_rate_hz,
-              rig=getattr(exp.executive, "plant", None))
+              rig=getattr(exp.executive, "plant", None), report=report)
     return out, summary

@@ -64,12 +64,15 @@ class Job:
         Its run folder.
     record : bool
         Write ``recording.rrd`` (off by default in sweeps).
+    report : bool
+        Write the run's ``report.html``.
     """
 
     scenario: str
     overrides: tuple[str, ...]
     folder: str
     record: bool = False
+    report: bool = True
 
 
 @dataclass(frozen=True)
@@ -107,7 +110,7 @@ def run_job(job: Job) -> dict:
     from vlab.runs.run import run_scenario
 
     _, summary = run_scenario(job.scenario, list(job.overrides), job.folder, record=job.record,
-                              quiet=True)
+                              quiet=True, report=job.report)
     return summary
 
 
