@@ -1,6 +1,10 @@
 """``vlab margins``: the measured edge end to end, and bad input (exit 2, nothing written)."""
 
 import json
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 
@@ -87,3 +91,103 @@ def test_non_empty_out_is_refused_without_force(tmp_path, capsys):
                  "--range", "0:4", "--out", str(out)]) == 2
     assert "--force" in capsys.readouterr().err
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
+
+
+def _dask_cli(what: str) -> list[str]:
+    exe = Path(sys.executable).parent / "dask"
+    return [str(exe), what] if exe.exists() else [sys.executable, "-m",
+                                                  f"distributed.cli.dask_{what}"]
+
+
+@pytest.mark.slow
+def test_external_cluster_gives_the_local_map(tmp_path):
+    """``dask scheduler`` + two ``dask worker`` processes: the same 2-D map as a LocalCluster."""
+    from distributed import Client
+
+    info = tmp_path / "scheduler.json"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    procs = [subprocess.Popen([*_dask_cli("scheduler"), "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(info)], **quiet)]
+    try:
+        deadline = time.monotonic() + 60
+        while not info.exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        procs += [subprocess.Popen([*_dask_cli("worker"), "--scheduler-file", str(info),
+                                    "--nthreads", "1", "--no-dashboard"], **quiet)
+                  for _ in range(2)]
+        address = json.loads(info.read_text())["address"]
+        with Client(address, timeout="30s") as c:
+            c.wait_for_workers(2, timeout=120)
+        grid = ["margins", "delay-estimate", "--param", "compensation.delay_ms", "--range",
+                "0:1.2", "--param", "compensation.amplitude_factor", "--range", "0.95:1.05",
+                "--points", "3,2", "--quiet", *SHORT]
+        assert main([*grid, "--scheduler", address, "--out", str(tmp_path / "ext")]) == 0
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+    assert main([*grid, "--workers", "2", "--out", str(tmp_path / "local")]) == 0
+    ext, local = (json.loads((tmp_path / d / "margins.json").read_text())
+                  for d in ("ext", "local"))
+    assert ext["map"] == local["map"]
+    assert [(r["value"], r["rms_crit"], r["t_abort_s"]) for r in ext["runs"]] == [
+        (r["value"], r["rms_crit"], r["t_abort_s"]) for r in local["runs"]]
+    # the grid's physics: no compensation-free margin at 0 ms, stable at 1.2 ms
+    assert [row[0] for row in ext["map"]["stable"]] == [False, False]
+    assert [row[-1] for row in ext["map"]["stable"]] == [True, True]
+    for name in ("map.csv", "map.md", "map.png", "report.html"):
+        assert (tmp_path / "ext" / name).stat().st_size > 0
+
+
+def _fake_run(job):
+    """A run whose verdict is known: aborted below 1.3 ms of delay estimate."""
+    from vlab.scenarios.loader import parse_set
+
+    vals = dict(parse_set(o) for o in job.overrides)
+    d = vals["compensation.delay_ms"] + vals.get("compensation.amplitude_factor", 1.0) - 0.9
+    bad = d < 1.3 + 0.1
+    return {"status": "aborted" if bad else "completed", "stable": not bad,
+            "abort_reason": "velocity limit at t=1.00 s" if bad else None,
+            "abort_time_s": 1.0 if bad else None,
+            "actuators": {"act1": {"rms_crit": 20.0 - 4.0 * d}}}
+
+
+def test_sensitivity_table_written(tmp_path, monkeypatch, capsys):
+    import types
+
+    import vlab.runs.sweep as sweep
+
+    monkeypatch.setattr(sweep, "run_job", _fake_run)
+    fake = types.ModuleType("vlab.margins.sensitivity")
+    calls = []
+
+    def tornado(edge_fn, base_overrides, assumed=None):
+        calls.append(list(base_overrides))
+        lo = edge_fn([*base_overrides, "compensation.amplitude_factor=0.8"])
+        hi = edge_fn([*base_overrides, "compensation.amplitude_factor=1.2"])
+        return [("compensation.amplitude_factor", 1.0, 0.8, 1.2, lo, hi)]
+
+    fake.tornado = tornado
+    monkeypatch.setitem(sys.modules, "vlab.margins.sensitivity", fake)
+    out = tmp_path / "m"
+    assert main(["margins", "delay-estimate", "--param", "compensation.delay_ms", "--range",
+                 "0:4", "--tol", "0.05", "--sensitivity", "--scheduler", "synchronous",
+                 "--quiet", "--duration", "5", "--out", str(out)]) == 0
+    res = json.loads((out / "margins.json").read_text())
+    assert calls == [["duration_s=5.0"]]
+    assert abs(res["critical"] - 1.3) <= 0.025
+    # the stand-in edge moves against the amplitude factor: 1.5 ms at 0.8, 1.1 ms at 1.2
+    (row,) = res["sensitivity"]
+    assert row["key"] == "compensation.amplitude_factor"
+    assert abs(row["edge_lo"] - 1.5) <= 0.025 and abs(row["edge_hi"] - 1.1) <= 0.025
+    # error edge: rms_crit 20 - 4 d crosses 10 % at d = 2.5 ms (d = delay + 0.1)
+    assert abs(res["critical_error"] - 2.4) <= 0.025
+    assert "Sensitivity" in (out / "report.html").read_text()
+
+
+def test_sensitivity_without_the_module_is_bad_input(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "vlab.margins.sensitivity", None)
+    assert main(["margins", "delay-estimate", "--param", "compensation.delay_ms", "--range",
+                 "0:4", "--sensitivity", "--out", str(tmp_path / "m")]) == 2
+    assert "--sensitivity" in capsys.readouterr().err and not list(tmp_path.iterdir())

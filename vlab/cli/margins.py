@@ -11,7 +11,6 @@ sibling and moved into place when complete (``docs/margins.md``).
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 from pathlib import Path
@@ -145,7 +144,7 @@ def _map_result(scenario: str, m, overrides: list[str]) -> dict:
     d = m.to_dict()
     k1, k2 = m.keys
     lo, hi = d["values1"][0], d["values1"][-1]
-    rows = [analytical_for(scenario, k1, lo, hi, [*overrides, f"{k2}={v!r}"])
+    rows = [analytical_for(scenario, k1, lo, hi, [*overrides, f"{k2}={_text(v)}"])
             for v in m.values2]
     return {"scenario": scenario, "param": [k1, k2],
             "range": [[d["values1"][0], d["values1"][-1]], [d["values2"][0], d["values2"][-1]]],
@@ -160,8 +159,15 @@ def _map_result(scenario: str, m, overrides: list[str]) -> dict:
             "runs": d["runs"]}
 
 
+def _text(v: float) -> str:
+    """A grid value as a ``--set`` literal (whole numbers as integers: int keys accept them)."""
+    return str(int(v)) if float(v).is_integer() else repr(float(v))
+
+
 def _tornado(plan: dict, args, sweep, tmp: Path) -> list[dict]:
     """The tornado table of :func:`vlab.margins.sensitivity.tornado`, one measured edge per row."""
+    import inspect
+
     from vlab.margins.measured import measure_edge
     from vlab.margins.output import row_dict
 
@@ -175,7 +181,12 @@ def _tornado(plan: dict, args, sweep, tmp: Path) -> list[dict]:
                             overrides=[*plan["overrides"], *overrides], tol=plan["tol"],
                             crit_bound=plan["bound"]).critical
 
-    return [row_dict(r) for r in sens.tornado(edge_fn, list(plan["overrides"]))]
+    kw = {"scenario": args.scenario} if "scenario" in inspect.signature(sens.tornado).parameters \
+        else {}
+    rows = sens.tornado(edge_fn, list(plan["overrides"]), **kw)
+    if hasattr(sens, "format_tornado"):
+        sys.stderr.write(sens.format_tornado(rows) + "\n")
+    return [row_dict(r) for r in rows]
 
 
 def _print(res: dict, out: Path) -> None:
@@ -190,6 +201,6 @@ def _print(res: dict, out: Path) -> None:
             f"{'n/a' if an is None else format(an, '.4g')}, {len(res['runs'])} runs -> {out}")
     if res.get("message"):
         line += f"\n  {res['message']}"
-    if res.get("sensitivity"):
-        line += "\n" + json.dumps(res["sensitivity"])
+    if res.get("sensitivity") is not None:
+        line += f"\n  sensitivity: {len(res['sensitivity'])} rows in margins.json"
     print(line, file=sys.stdout)

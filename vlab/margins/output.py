@@ -70,7 +70,9 @@ def analytical_for(scenario: str, key: str, lo: float, hi: float,
 
 
 def row_dict(row: Any) -> dict:
-    """A tornado row (dataclass, named tuple or tuple) as a dict of its six fields."""
+    """A tornado row (its ``to_dict``, a dataclass, named tuple or tuple) as a dict."""
+    if hasattr(row, "to_dict"):
+        return row.to_dict()
     if dataclasses.is_dataclass(row):
         return dataclasses.asdict(row)
     if hasattr(row, "_asdict"):
