@@ -23,10 +23,11 @@ class FakeSweep:
     """Runs are summaries of ``verdict(values)``; counts the runs asked for."""
 
     def __init__(self, verdict, n_workers=2):
-        self.verdict, self.n_workers, self.jobs = verdict, n_workers, []
+        self.verdict, self.n_workers, self.jobs, self.batches = verdict, n_workers, [], []
 
     def run(self, jobs):
         self.jobs += jobs
+        self.batches.append(len(jobs))
         out = []
         for j in jobs:
             values = dict(parse_set(o) for o in j.overrides)
@@ -74,6 +75,7 @@ def test_abort_and_error_edges_both_reported(tmp_path):
     assert abs(e.critical - 1.0) <= 0.015 and abs(e.critical_error - 2.0) <= 0.015
     assert e.stable_side == e.stable_side_error == "above"
     assert e.critical_error > e.critical  # the error edge lies on the stable side
+    assert max(sw.batches) == 2  # two workers shared by the two open edges: one point each
     d = e.to_dict()
     assert [r["value"] for r in d["runs"]] == sorted(r["value"] for r in d["runs"])
     assert {"value", "stable", "reason", "status", "t_abort_s", "rms_crit", "folder"} <= set(

@@ -22,8 +22,9 @@ Definition of *unstable* (:data:`UNSTABLE`), one verdict per run:
 Search (section 5.3's comparison of schemes turned into a search): both
 ends of the range are run; when their verdicts differ the bracket is cut
 by *k-section* -- ``k`` equally spaced interior points per round, ``k`` the
-cluster's workers, run in parallel on :class:`vlab.runs.sweep.Sweep` --
-until it is narrower than ``tol``; ``critical`` is the middle of the last
+cluster's workers (shared between the two edges while both are open), run
+in parallel on :class:`vlab.runs.sweep.Sweep` -- until it is narrower than
+``tol``; ``critical`` is the middle of the last
 bracket ``(last stable value, first unstable value)``.  Verdicts are assumed monotone
 in the key; the first change seen from the stable end is kept and
 ``non_monotone`` says when a later run changed back.  Equal verdicts at
@@ -321,10 +322,12 @@ def measure_edge(scenario: str, key: str, lo: float, hi: float, *, sweep: Sweep,
             points[p.value] = p
         rounds += 1
         todo = []
-        for attr in ("stable", "within_bound"):
-            _, br, _ = _bracket(points, attr)
-            if br is not None and abs(br[1] - br[0]) > tol:
-                todo += [v for v in _points(br, k, whole) if v not in points and v not in todo]
+        open_ = {tuple(sorted(br)) for br in (_bracket(points, a)[1] for a in
+                                              ("stable", "within_bound"))
+                 if br is not None and abs(br[1] - br[0]) > tol}
+        for br in sorted(open_):  # the workers shared between the two edges
+            todo += [v for v in _points(br, max(1, k // len(open_)), whole)
+                     if v not in points and v not in todo]
     return _edge(scenario, key, (lo, hi), tol, crit_bound, points, rounds)
 
 
