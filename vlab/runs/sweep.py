@@ -88,14 +88,18 @@ def complete_run(job: Job) -> dict | None:
     """``summary.json`` of the job's folder when it holds a complete run of the job, else None.
 
     Complete: :func:`~vlab.runs.folder.read_run` reads it (``summary.json``,
-    written last, and ``timeseries.npz`` are there) and its ``scenario.toml``
-    has every override's value.
+    written last, and ``timeseries.npz`` are there), its ``scenario.toml``
+    has every override's value, and it has the ``recording.rrd`` and
+    ``report.html`` the job asks for.
     """
     from vlab.scenarios.loader import parse_set
 
     try:
         rec = read_run(job.folder, arrays=())
     except (ScenarioError, OSError, ValueError):
+        return None
+    wanted = [("recording.rrd", job.record), ("report.html", job.report)]
+    if any(want and not (rec.folder / name).is_file() for name, want in wanted):
         return None
     values = rec.scenario_values
     for item in job.overrides:
