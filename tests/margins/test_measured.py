@@ -58,6 +58,21 @@ def test_k_section_brackets_the_edge_to_tol(tmp_path):
     assert all(j.folder.endswith(f"{KEY}={parse_set(j.overrides[-1])[1]:.6g}") for j in sw.jobs)
     # monotone verdicts: stable exactly above the edge
     assert all(r.stable == (r.value > 1.37) for r in e.runs)
+    assert e.late_abort is None  # the stand-in aborts at 1 s of the 40 s run
+
+
+def test_late_abort_next_to_the_edge_is_flagged(tmp_path):
+    class Late(FakeSweep):
+        def run(self, jobs):
+            out = super().run(jobs)
+            for r in out:
+                if r.summary["status"] == "aborted":
+                    r.summary["abort_time_s"] = 39.5
+            return out
+
+    e = measure_edge("delay-estimate", KEY, 0.0, 4.0, sweep=Late(step(1.37)), runs_dir=tmp_path,
+                     tol=0.5)
+    assert "t = 39.50 s of 40 s" in e.late_abort
 
 
 def test_more_workers_fewer_rounds(tmp_path):

@@ -199,8 +199,9 @@ def _print(res: dict, out: Path) -> None:
             f"{'none' if res['critical'] is None else format(res['critical'], '.4g')} "
             f"(stable {res['stable_side'] or '-'}), analytical "
             f"{'n/a' if an is None else format(an, '.4g')}, {len(res['runs'])} runs -> {out}")
-    if res.get("message"):
-        line += f"\n  {res['message']}"
+    for note in ("message", "late_abort"):
+        if res.get(note):
+            line += f"\n  {res[note]}"
     if res.get("sensitivity") is not None:
         line += f"\n  sensitivity: {len(res['sensitivity'])} rows in margins.json"
     print(line, file=sys.stdout)

@@ -157,6 +157,7 @@ class MeasuredEdge:
     rounds: int
     runs: list[RunPoint] = field(default_factory=list)
     definition: str = UNSTABLE
+    late_abort: str | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready dictionary (``runs`` sorted by value)."""
@@ -328,7 +329,33 @@ def measure_edge(scenario: str, key: str, lo: float, hi: float, *, sweep: Sweep,
         for br in sorted(open_):  # the workers shared between the two edges
             todo += [v for v in _points(br, max(1, k // len(open_)), whole)
                      if v not in points and v not in todo]
-    return _edge(scenario, key, (lo, hi), tol, crit_bound, points, rounds)
+    edge = _edge(scenario, key, (lo, hi), tol, crit_bound, points, rounds)
+    edge.late_abort = _late_abort(edge, points, scenario, overrides)
+    return edge
+
+
+#: an abort in the last tenth of the run, next to the edge, is flagged (:func:`_late_abort`)
+LATE_FRACTION = 0.9
+
+
+def _late_abort(edge: MeasuredEdge, points: dict[float, RunPoint], scenario: str,
+                overrides: Sequence[str]) -> str | None:
+    """A note when the aborted run next to the edge tripped near the end of the run.
+
+    Near the edge the unstable mode grows slowly, so the verdict there depends
+    on how long the test lasts: a longer run may move the edge.
+    """
+    from vlab.scenarios.loader import load_scenario
+
+    if edge.bracket is None:
+        return None
+    bad = points[edge.bracket[1]]
+    duration = float(load_scenario(scenario, list(overrides)).get("duration_s", 0.0) or 0.0)
+    if bad.t_abort_s is None or not duration or bad.t_abort_s < LATE_FRACTION * duration:
+        return None
+    return (f"the aborted run next to the edge ({edge.param} = {bad.value:g}) tripped at "
+            f"t = {bad.t_abort_s:.2f} s of {duration:g} s: the mode grows slowly near the edge "
+            "and a longer run may move it")
 
 
 def _edge(scenario, key, rng, tol, crit_bound, points, rounds) -> MeasuredEdge:

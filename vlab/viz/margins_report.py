@@ -75,7 +75,9 @@ def edge_figure(res: dict):
             label="aborted")
     ax.axhline(res["crit_bound_pct"], color="#999", ls=":", label="crit bound")
     if res.get("critical") is not None:
-        ax.axvline(res["critical"], color="k", label="measured edge")
+        ax.axvline(res["critical"], color="k", label="measured edge (abort)")
+    if res.get("critical_error") is not None:
+        ax.axvline(res["critical_error"], color="k", ls=":", label="measured edge (rms_crit)")
     pred = (res.get("analytical") or {}).get("critical")
     if pred is not None:
         ax.axvline(pred, color="b", ls="--", label="analytical edge")
@@ -113,8 +115,9 @@ def _edge_section(res: dict) -> str:
             ["analytical (linear loop)", an.get("critical"), an.get("stable_side"),
              an.get("reason") or res.get("analytical_reason")]]
     out = _table(["edge", f"{res['param']}", "stable side", "bracket / note"], rows)
-    if res.get("message"):
-        out += f"<p>{html.escape(res['message'])}</p>\n"
+    for note in ("message", "late_abort"):
+        if res.get(note):
+            out += f"<p>{html.escape(res[note])}</p>\n"
     return out + _difference(res.get("critical"), an.get("critical"))
 
 
