@@ -37,7 +37,8 @@ import os
 import shutil
 import tomllib
 import uuid
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,7 +48,7 @@ import numpy as np
 from vlab.core.errors import ScenarioError
 from vlab.scenarios.loader import flatten
 
-__all__ = ["RUN_FILES", "RunRecord", "read_run", "toml_dump", "write_run"]
+__all__ = ["RUN_FILES", "RunRecord", "read_run", "staged_folder", "toml_dump", "write_run"]
 
 #: The files of a run folder, in the order :func:`write_run` writes them.
 RUN_FILES = ("timeseries.npz", "scenario.toml", "recording.rrd", "report.html", "summary.json")
@@ -164,13 +165,14 @@ def _put(folder: Path, name: str, write: Callable[[Path], Any]) -> None:
 
 def _write_files(folder: Path, summary: dict, data: dict, scenario_text: str,
                  recording: Callable[[Path], Any] | None,
-                 report: Callable[[Path], Any]) -> None:
+                 report: Callable[[Path], Any] | None) -> None:
     """Every file of :data:`RUN_FILES` into ``folder``, each atomically, ``summary.json`` last."""
     _put(folder, "timeseries.npz", lambda p: np.savez_compressed(p, **data))
     _put(folder, "scenario.toml", lambda p: p.write_text(scenario_text))
     if recording is not None:
         _put(folder, "recording.rrd", recording)
-    _put(folder, "report.html", report)
+    if report is not None:
+        _put(folder, "report.html", report)
     _put(folder, "summary.json", lambda p: p.write_text(json.dumps(summary, indent=2) + "\n"))
 
 
@@ -199,6 +201,7 @@ def write_run(
     record: bool = True,
     record_rate_hz: float | None = None,
     rig: Any = None,
+    report: bool = True,
 ) -> Path:
     """Write a complete run folder (see the module docstring for the files and atomicity).
 
@@ -222,6 +225,9 @@ def write_run(
     rig : optional
         The plant, replayed in 3D by the recording
         (:func:`vlab.viz.recording.write_recording`).
+    report : bool
+        Write ``report.html`` (``vlab report DIR`` writes it later; sweeps
+        of many runs may leave it out: it costs more than a short run).
 
     Returns
     -------
@@ -238,10 +244,11 @@ def write_run(
         write_recording(path, data, actuator_names, dof_names, record_rate_hz=record_rate_hz,
                         rig=rig, summary=summary)
 
-    def report(path: Path) -> None:
+    def html(path: Path) -> None:
         write_report(path, summary, data, actuator_names)
 
-    files = (summary, data, scenario_text, recording if record else None, report)
+    files = (summary, data, scenario_text, recording if record else None,
+             html if report else None)
     if not _movable(folder):
         (folder / "summary.json").unlink(missing_ok=True)  # incomplete until written again
         _write_files(folder, *files)
@@ -256,3 +263,44 @@ def write_run(
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return folder
+
+
+@contextmanager
+def staged_folder(folder: str | Path, *, force: bool = False,
+                  keep: Iterable[str] = ()) -> Iterator[Path]:
+    """Build a whole output folder in a hidden sibling, then move it into place.
+
+    ``with staged_folder(out) as tmp:`` yields the temporary folder (on the
+    same filesystem); when the block ends normally it replaces ``folder`` in
+    one ``os.replace`` (an old non-empty ``folder``, allowed only with
+    ``force``, is first renamed aside and removed after), and when it raises
+    nothing is left but the old ``folder``.  The sub-folders named in
+    ``keep`` are copied from the old folder first (resuming its runs).
+
+    Raises
+    ------
+    ScenarioError
+        ``--out`` when ``folder`` is a file, or non-empty without ``force``.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ScenarioError("--out", str(folder), "is a file, not a folder")
+    full = folder.is_dir() and any(folder.iterdir())
+    if full and not force:
+        raise ScenarioError("--out", str(folder), "not empty (use --force to replace it)")
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = folder.parent / f".{folder.name}.partial-{uuid.uuid4().hex[:12]}"
+    tmp.mkdir()
+    try:
+        for name in keep if full else ():
+            if (folder / name).is_dir():
+                shutil.copytree(folder / name, tmp / name, symlinks=True)
+        yield tmp
+        old = folder.parent / f".{folder.name}.old-{uuid.uuid4().hex[:12]}"
+        if folder.exists():
+            os.replace(folder, old)
+        os.replace(tmp, folder)
+        shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
