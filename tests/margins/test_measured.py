@@ -2,6 +2,7 @@
 a known function of the key, and the verdict of one run's summary."""
 
 import math
+from pathlib import Path
 
 import pytest
 
@@ -143,9 +144,15 @@ def test_stability_map_grid_and_row_edges(tmp_path):
 
 
 def test_check_param_rules():
-    assert check_param("delay-estimate", KEY, 0.0, 5.0) is False
+    assert check_param("delay-estimate", KEY, 0.0, 5.0).whole is False
     assert check_param("delay-estimate", "compensation.lsq_order", 2, 6,
-                       ["compensation.predictor=\"lsq\""]) is True
+                       ["compensation.predictor=\"lsq\""]).whole is True
+    # the main step stays on whole sub-steps; a list key is swept as a ratio
+    step = check_param("delay-estimate", "main_step_ms", 4.0, 12.0)
+    assert step.override(7.33) == "main_step_ms=7.4"
+    sdof = str(Path(__file__).parent / "data" / "sdof-spring.toml")
+    ratio = check_param(sdof, "physical.springs_N_mm", 0.5, 2.0)
+    assert ratio.ratio and ratio.override(2.0) == "physical.springs_N_mm=[200.0]"
     with pytest.raises(ScenarioError, match="unused"):
         check_param("delay-estimate", "compensation.darby_gain", 0.1, 1.0)
     with pytest.raises(ScenarioError, match="bookkeeping"):

@@ -25,11 +25,12 @@ HELP = "measure the stability edge of a scenario key by bisection on full runs (
 
 def add_arguments(p) -> None:
     """Options of ``vlab margins``."""
-    p.add_argument("scenario", help="scenario name (scenarios/<name>.toml) or TOML path")
-    p.add_argument("--param", action="append", default=[], metavar="KEY", required=True,
+    p.add_argument("scenario", nargs="?", default=None,
+                   help="scenario name (scenarios/<name>.toml) or TOML path")
+    p.add_argument("--param", action="append", default=[], metavar="KEY",
                    help="numeric scenario key to sweep (twice: a 2-D map)")
     p.add_argument("--range", dest="ranges", action="append", default=[], metavar="LO:HI",
-                   required=True, help="range of the key, in its own unit (one per --param)")
+                   help="range of the key, in its own unit (one per --param)")
     p.add_argument("--tol", default=None, metavar="X",
                    help="bracket width to stop at (key's unit; default 2 %% of the range)")
     p.add_argument("--crit-bound", default=None, metavar="PCT",
@@ -50,6 +51,16 @@ def add_arguments(p) -> None:
     p.add_argument("--workers", default=None, metavar="N", help="local worker processes")
     p.add_argument("--sensitivity", action="store_true",
                    help="tornado table: the edge with each assumed input perturbed")
+    p.add_argument("--explain", action="store_true",
+                   help="where measured and predicted edges differ by > 20 %%, re-measure with "
+                   "each effect the linear model lacks switched off (friction, non-linearity)")
+    p.add_argument("--update-baseline", nargs="?", const="tests/baselines/margins.json",
+                   default=None, metavar="FILE",
+                   help="recompute the margin baselines (default tests/baselines/margins.json) "
+                   "and rewrite the file, printing the diff; with --measured also the "
+                   "run-based entries")
+    p.add_argument("--measured", action="store_true",
+                   help="with --update-baseline: also the measured entries (full runs, long)")
     p.add_argument("--quiet", action="store_true", help="no progress counter")
 
 
@@ -76,6 +87,10 @@ def _plan(args) -> dict:
     """Every option checked before anything runs or is written (ScenarioError otherwise)."""
     from vlab.margins.measured import DEFAULT_CRIT_BOUND_PCT, check_param, parse_range
 
+    if args.scenario is None:
+        raise ScenarioError("scenario", None, "give a scenario (or --update-baseline)")
+    if not args.param:
+        raise ScenarioError("--param", None, "give the key to sweep (--param KEY --range LO:HI)")
     if len(args.param) != len(args.ranges) or len(args.param) > 2:
         raise ScenarioError("--range", args.ranges, "give one --range per --param (one or two)")
     overrides = list(args.overrides)
@@ -113,6 +128,8 @@ def handle(args) -> int:
     from vlab.margins.output import analytical_for, prepare_out, staged, write_outputs
     from vlab.runs.sweep import Sweep
 
+    if args.update_baseline is not None:
+        return _update_baseline(args)
     plan = _plan(args)
     out = prepare_out(args.out, args.scenario, force=args.force)
     sweep = Sweep(args.scheduler, plan["workers"], progress=not args.quiet)  # connects: checked
@@ -127,6 +144,8 @@ def handle(args) -> int:
             res.update(analytical_for(args.scenario, key, lo, hi, plan["overrides"]))
             if plan["sensitivity"] is not None:
                 res["sensitivity"] = _tornado(plan, args, sweep, tmp)
+            if args.explain:
+                res["explanation"] = _explain(res, plan, args, sweep, tmp)
         else:
             (k1, k2), (r1, r2), (n1, n2) = args.param, plan["ranges"], plan["points"]
             m = stability_map(args.scenario, (k1, r1, n1), (k2, r2, n2), sweep=sweep,
@@ -144,7 +163,11 @@ def _map_result(scenario: str, m, overrides: list[str]) -> dict:
     d = m.to_dict()
     k1, k2 = m.keys
     lo, hi = d["values1"][0], d["values1"][-1]
-    rows = [analytical_for(scenario, k1, lo, hi, [*overrides, f"{k2}={_text(v)}"])
+    from vlab.margins.keys import margin_key
+
+    r2 = d["values2"][0], d["values2"][-1]
+    mk2 = margin_key(scenario, k2, min(r2), max(r2), overrides)
+    rows = [analytical_for(scenario, k1, lo, hi, [*overrides, mk2.override(v)])
             for v in m.values2]
     return {"scenario": scenario, "param": [k1, k2],
             "range": [[d["values1"][0], d["values1"][-1]], [d["values2"][0], d["values2"][-1]]],
@@ -159,34 +182,69 @@ def _map_result(scenario: str, m, overrides: list[str]) -> dict:
             "runs": d["runs"]}
 
 
-def _text(v: float) -> str:
-    """A grid value as a ``--set`` literal (whole numbers as integers: int keys accept them)."""
-    return str(int(v)) if float(v).is_integer() else repr(float(v))
-
-
 def _tornado(plan: dict, args, sweep, tmp: Path) -> list[dict]:
     """The tornado table of :func:`vlab.margins.sensitivity.tornado`, one measured edge per row."""
     import inspect
 
-    from vlab.margins.measured import measure_edge
     from vlab.margins.output import row_dict
 
     sens = plan["sensitivity"]
-    (lo, hi), key = plan["ranges"][0], args.param[0]
-    count = iter(range(1_000_000))
-
-    def edge_fn(overrides: list[str]) -> float | None:
-        return measure_edge(args.scenario, key, lo, hi, sweep=sweep,
-                            runs_dir=tmp / "sensitivity" / f"case-{next(count):03d}",
-                            overrides=[*plan["overrides"], *overrides], tol=plan["tol"],
-                            crit_bound=plan["bound"]).critical
-
+    edge_fn = _edge_fn(plan, args, sweep, tmp / "sensitivity")
     kw = {"scenario": args.scenario} if "scenario" in inspect.signature(sens.tornado).parameters \
         else {}
     rows = sens.tornado(edge_fn, list(plan["overrides"]), **kw)
     if hasattr(sens, "format_tornado"):
         sys.stderr.write(sens.format_tornado(rows) + "\n")
     return [row_dict(r) for r in rows]
+
+
+def _edge_fn(plan: dict, args, sweep, base: Path):
+    """``overrides -> measured edge``: one k-section per call, in its own runs folder."""
+    from vlab.margins.measured import measure_edge
+
+    (lo, hi), key = plan["ranges"][0], args.param[0]
+    count = iter(range(1_000_000))
+
+    def edge_fn(overrides: list[str]) -> float | None:
+        return measure_edge(args.scenario, key, lo, hi, sweep=sweep,
+                            runs_dir=base / f"case-{next(count):03d}",
+                            overrides=[*plan["overrides"], *overrides], tol=plan["tol"],
+                            crit_bound=plan["bound"]).critical
+
+    return edge_fn
+
+
+def _explain(res: dict, plan: dict, args, sweep, tmp: Path) -> list[dict]:
+    """Each missing effect switched off: does the measured edge move to the analytical one?"""
+    from vlab.margins.explain import explain
+
+    an = (res.get("analytical") or {}).get("critical")
+    fn = _edge_fn(plan, args, sweep, tmp / "explain")
+    return explain(args.scenario, plan["overrides"], res["critical"], an, fn)
+
+
+def _update_baseline(args) -> int:
+    """``--update-baseline``: recompute and rewrite the baseline file, print the diff."""
+    import tempfile
+
+    from vlab.margins.baseline import update_baseline
+    from vlab.margins.measured import measure_edge
+    from vlab.runs.sweep import Sweep
+
+    path = Path(args.update_baseline)
+    if not path.is_file():
+        raise ScenarioError("--update-baseline", str(path), "no such baseline file")
+    kinds = ["spectral_radius", "analytical"] + (["measured"] if args.measured else [])
+    with tempfile.TemporaryDirectory() as tmp, Sweep(args.scheduler, None,
+                                                     progress=not args.quiet) as sweep:
+        def measured(e: dict) -> float | None:
+            lo, hi = e["range"]
+            return measure_edge(e["scenario"], e["param"], lo, hi, sweep=sweep,
+                                runs_dir=Path(tmp) / e["name"].replace(" ", "_").replace("/", "_"),
+                                overrides=e.get("overrides", []), tol=e.get("bisect_tol")).critical
+
+        print(update_baseline(path, kinds, measured=measured))
+    return 0
 
 
 def _print(res: dict, out: Path) -> None:

@@ -46,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from vlab.core.errors import ScenarioError
+from vlab.margins.keys import NON_PHYSICAL, MarginKey, margin_key
 from vlab.runs.sweep import Job, Sweep, folder_name
 
 __all__ = [
@@ -75,8 +76,6 @@ DEFAULT_CRIT_BOUND_PCT = 10.0
 UNSTABLE = ("unstable = the run aborted (interlock or divergence detection; critical), or, for "
             "critical_error, aborted or its Eq. (5.10) rms_crit exceeded crit_bound_pct")
 
-#: keys that cannot change a run's stability: bookkeeping, not physics
-NON_PHYSICAL = ("name", "description", "record.", "output")
 
 
 @dataclass(frozen=True)
@@ -186,67 +185,14 @@ def default_tol(lo: float, hi: float) -> float:
     return 0.02 * (hi - lo)
 
 
-def _selected(sc, key_info) -> tuple[str, str] | None:
-    """``(selector key, selected entry)`` of the registry a key's parameters belong to."""
-    from vlab.core.registry import REGISTRIES
-
-    role = key_info.source.removeprefix("registry ")
-    reg = REGISTRIES.get(role) if key_info.source.startswith("registry ") else None
-    if reg is None or not key_info.used_by:
-        return None
-    from vlab.scenarios.schema import FIELD_DEFAULTS
-
-    return reg.key, str(sc.get(reg.key, FIELD_DEFAULTS.get(reg.key)))
-
-
 def check_param(scenario: str, key: str, lo: float, hi: float,
-                overrides: Sequence[str] = ()) -> bool:
-    """Refuse a key that cannot be swept; returns whether it is a whole-number key.
+                overrides: Sequence[str] = ()) -> MarginKey:
+    """Refuse a key that cannot be swept (the rule of :mod:`vlab.margins.keys`).
 
-    The rule: the key must be a scenario key (:data:`vlab.scenarios.schema.KEYS`)
-    of a number type; not bookkeeping (:data:`NON_PHYSICAL`: ``name``,
-    ``description``, ``record.*``, ``output*``); not a parameter of a
-    component the scenario does not use (a registry entry's key whose entry is
-    not selected, e.g. ``compensation.lsq_order`` with ``poly3``, or
-    ``physical.*`` on a plant other than ``ideal``); and the experiment must
-    build at both ends of the range (bounds of the key).
-
-    Raises
-    ------
-    ScenarioError
-        Naming the key (or ``--range``) and the value.
+    Returns the :class:`~vlab.margins.keys.MarginKey` that sets and rounds
+    the key's values; raises ``ScenarioError`` naming the key or range.
     """
-    from vlab.scenarios.build import build_experiment
-    from vlab.scenarios.loader import load_scenario
-    from vlab.scenarios.schema import KEYS
-
-    if key not in KEYS:
-        raise ScenarioError("--param", key, "unknown scenario key")
-    if key.startswith(NON_PHYSICAL):
-        raise ScenarioError("--param", key, "bookkeeping key: it cannot change stability")
-    types = set(KEYS[key].info.types)
-    if bool in types or not types <= {int, float}:
-        raise ScenarioError("--param", key, "not a numeric key")
-    whole = types == {int}
-    sc = load_scenario(scenario, list(overrides))
-    sel = _selected(sc, KEYS[key])
-    if sel is not None and sel[1] not in KEYS[key].used_by:
-        raise ScenarioError("--param", key, f"unused by this scenario ({sel[0]} = {sel[1]!r}; "
-                            f"used by {', '.join(KEYS[key].used_by)}): it cannot change stability")
-    if key.startswith("physical.") and sc.get("plant", "mujoco") != "ideal":
-        raise ScenarioError("--param", key, "physical.* is used only with plant = \"ideal\"")
-    for v in (lo, hi):
-        build_experiment(load_scenario(scenario, [*overrides, _set(key, v, whole)]))
-    return whole
-
-
-def _set(key: str, value: float, whole: bool) -> str:
-    return f"{key}={int(round(value))}" if whole else f"{key}={float(value)!r}"
-
-
-def _clean(value: float, whole: bool) -> float:
-    """A value as run and named: whole numbers rounded, others to 6 significant digits."""
-    return float(round(value)) if whole else float(f"{value:.6g}")
+    return margin_key(scenario, key, lo, hi, overrides)
 
 
 # -------------------------------------------------------------------- bisection
@@ -265,14 +211,14 @@ def _bracket(points: dict[float, RunPoint], attr: str):
     return side, (a, b), non_monotone
 
 
-def _points(br: tuple[float, float], k: int, whole: bool) -> list[float]:
+def _points(br: tuple[float, float], k: int, mk: MarginKey) -> list[float]:
     a, b = sorted(br)
-    return [_clean(v, whole) for v in np.linspace(a, b, k + 2)[1:-1]]
+    return [mk.clean(v) for v in np.linspace(a, b, k + 2)[1:-1]]
 
 
-def _evaluate(sweep: Sweep, scenario: str, key: str, values: list[float], whole: bool,
+def _evaluate(sweep: Sweep, scenario: str, key: str, values: list[float], mk: MarginKey,
               overrides: Sequence[str], runs_dir: Path, crit_bound: float) -> list[RunPoint]:
-    jobs = [Job(scenario, (*overrides, _set(key, v, whole)), str(runs_dir / folder_name(key, v)),
+    jobs = [Job(scenario, (*overrides, mk.override(v)), str(runs_dir / folder_name(key, v)),
                 report=False) for v in values]
     return [run_point(v, r.summary, r.job.folder, crit_bound, r.reused)
             for v, r in zip(values, sweep.run(jobs), strict=True)]
@@ -309,17 +255,17 @@ def measure_edge(scenario: str, key: str, lo: float, hi: float, *, sweep: Sweep,
     -------
     MeasuredEdge
     """
-    whole = check_param(scenario, key, lo, hi, overrides)
+    mk = check_param(scenario, key, lo, hi, overrides)
     tol = default_tol(lo, hi) if tol is None else float(tol)
     if not (math.isfinite(tol) and 0 < tol < hi - lo):
         raise ScenarioError("--tol", tol, f"must be > 0 and < the range width {hi - lo:g}")
-    tol = max(tol, 1.0) if whole else tol
+    tol = max(tol, mk.quantum or 0.0)
     k = k or sweep.n_workers
     runs_dir = Path(runs_dir)
     points: dict[float, RunPoint] = {}
-    todo, rounds = [_clean(lo, whole), _clean(hi, whole)], 0
+    todo, rounds = [mk.clean(lo), mk.clean(hi)], 0
     while todo:
-        for p in _evaluate(sweep, scenario, key, todo, whole, overrides, runs_dir, crit_bound):
+        for p in _evaluate(sweep, scenario, key, todo, mk, overrides, runs_dir, crit_bound):
             points[p.value] = p
         rounds += 1
         todo = []
@@ -327,7 +273,7 @@ def measure_edge(scenario: str, key: str, lo: float, hi: float, *, sweep: Sweep,
                                               ("stable", "within_bound"))
                  if br is not None and abs(br[1] - br[0]) > tol}
         for br in sorted(open_):  # the workers shared between the two edges
-            todo += [v for v in _points(br, max(1, k // len(open_)), whole)
+            todo += [v for v in _points(br, max(1, k // len(open_)), mk)
                      if v not in points and v not in todo]
     edge = _edge(scenario, key, (lo, hi), tol, crit_bound, points, rounds)
     edge.late_abort = _late_abort(edge, points, scenario, overrides)
@@ -426,14 +372,14 @@ def stability_map(scenario: str, axis1: tuple[str, tuple[float, float], int],
     for name, (key, (lo, hi), n) in (("--points", axis1), ("--points", axis2)):
         if isinstance(n, bool) or not isinstance(n, int) or n < 2:
             raise ScenarioError(name, n, f"grid of {key} needs a whole number >= 2 of points")
-        whole = check_param(scenario, key, lo, hi, overrides)
-        axes.append((key, [_clean(v, whole) for v in np.linspace(lo, hi, n)], whole))
+        mk = check_param(scenario, key, lo, hi, overrides)
+        axes.append((key, [mk.clean(v) for v in np.linspace(lo, hi, n)], mk))
     (k1, v1, w1), (k2, v2, w2) = axes
     if k1 == k2:
         raise ScenarioError("--param", k2, "the two keys of a map must differ")
     runs_dir = Path(runs_dir)
     flat = [(a, b) for b in v2 for a in v1]  # row by row: key2 slowest
-    jobs = [Job(scenario, (*overrides, _set(k2, b, w2), _set(k1, a, w1)),
+    jobs = [Job(scenario, (*overrides, w2.override(b), w1.override(a)),
                 str(runs_dir / f"{folder_name(k2, b)},{folder_name(k1, a)}"), report=False)
             for a, b in flat]
     runs = [run_point(a, r.summary, r.job.folder, crit_bound, r.reused)

@@ -160,6 +160,15 @@ def write_margins_report(path: str | Path, res: dict) -> Path:
         cols = list(res["sensitivity"][0])
         parts += ["<h2>Sensitivity (tornado)</h2>\n",
                   _table(cols, [[row[c] for c in cols] for row in res["sensitivity"]])]
+    if res.get("explanation"):
+        rows = [[r["effect"], " ".join(r["overrides"]), r["measured"], r["gap_before"],
+                 r["gap_after"], "yes" if r["explains"] else "no"] for r in res["explanation"]]
+        parts += ["<h2>Which effect the linear model lacks</h2>\n",
+                  "<p>The edge measured again with each effect switched off in the "
+                  "simulation; an effect explains the gap when the measured edge then comes "
+                  f"within {DIFFERENCE_PCT:g} % of the predicted one.</p>\n",
+                  _table(["effect off", "overrides", "measured edge", "gap before",
+                          "gap after", "explains"], rows)]
     parts += ["<h2>Runs</h2>\n", _runs_table(res["runs"])]
     title = f"Stability margin: {res['scenario']}"
     page = (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{html.escape(title)}"
