@@ -39,3 +39,22 @@ def test_analytical_baseline_holds(entry):
 @pytest.mark.parametrize("entry", SLOW, ids=[e["name"] for e in SLOW])
 def test_slow_analytical_baseline_holds(entry):
     assert check_entries([entry]) == []
+
+
+MEASURED = [e for e in ENTRIES if e["kind"] == "measured"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("entry", MEASURED, ids=[e["name"] for e in MEASURED])
+def test_measured_baseline_holds(entry, tmp_path):
+    from vlab.margins.measured import measure_edge
+    from vlab.runs.sweep import Sweep
+
+    with Sweep(workers=2) as sweep:
+        def measured(e):
+            lo, hi = e["range"]
+            return measure_edge(e["scenario"], e["param"], lo, hi, sweep=sweep,
+                                runs_dir=tmp_path, overrides=e.get("overrides", []),
+                                tol=e.get("bisect_tol")).critical
+
+        assert check_entries([entry], measured=measured) == []

@@ -30,7 +30,7 @@ from vlab.margins.loop import LinearLoop, Mode, linear_loop
 from vlab.scenarios import load_scenario
 
 __all__ = ["AnalyticalEdge", "analytical_edge", "bisect_edge", "critical_delay_mismatch",
-           "loop_margins", "loop_mode"]
+           "loop_margins", "loop_mode", "yielded_overrides"]
 
 
 @dataclass(frozen=True)
@@ -175,6 +175,25 @@ def _frozen_transfer(scenario: str, overrides: list[str], key: str, loop_kw: dic
     delay = loop_kw.get("delay_s") or np.asarray(fit.get("delay_s"), float)
     amp = loop_kw.get("amplitude") or np.asarray(fit.get("amplitude"), float)
     return {**loop_kw, "delay_s": delay, "amplitude": amp}
+
+
+def yielded_overrides(scenario: str, overrides: Sequence[str] = ()) -> list[str] | None:
+    """Overrides that put a yielding numerical model at its post-yield tangent stiffness.
+
+    The linear loop takes the initial stiffness.  A bilinear spring that
+    yields (section 6.4) continues at ``delta k``; an explicit scheme whose
+    highest mode is unstable at ``k`` may still be bounded at ``delta k``
+    (the growing mode yields the springs, which lowers its frequency), so
+    the measured edge of a yielding model lies between the two predictions.
+    For the emulated MDOF chains (``numerical.spring_N_mm`` and
+    ``numerical.hardening_ratio``); ``None`` for other models.
+    """
+    sc = load_scenario(scenario, list(overrides))
+    v = sc.values
+    if not v.get("numerical.nonlinear", False) or "numerical.spring_N_mm" not in v:
+        return None
+    delta = float(sc.get("numerical.hardening_ratio"))
+    return [*overrides, f"numerical.spring_N_mm={float(v['numerical.spring_N_mm']) * delta!r}"]
 
 
 def critical_delay_mismatch(scenario: str, overrides: Sequence[str] = (), *,

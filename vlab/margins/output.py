@@ -66,7 +66,14 @@ def analytical_for(scenario: str, key: str, lo: float, hi: float,
     except (ScenarioError, ModelError) as exc:
         return {"analytical": None, "analytical_reason": str(exc)}
     d = edge.to_dict()
-    return {"analytical": d, "analytical_reason": d.get("reason")}
+    out = {"analytical": d, "analytical_reason": d.get("reason")}
+    from vlab.margins.analytical import yielded_overrides
+
+    yielded = yielded_overrides(scenario, overrides)
+    if yielded is not None and d.get("critical") is not None:
+        y = analytical_edge(scenario, key, lo, hi, overrides=tuple(yielded))
+        out["analytical_yielded"] = {**y.to_dict(), "overrides": yielded[len(overrides):]}
+    return out
 
 
 def row_dict(row: Any) -> dict:

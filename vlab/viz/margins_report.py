@@ -114,6 +114,10 @@ def _edge_section(res: dict) -> str:
              res.get("stable_side_error"), res.get("bracket_error")],
             ["analytical (linear loop)", an.get("critical"), an.get("stable_side"),
              an.get("reason") or res.get("analytical_reason")]]
+    yielded = res.get("analytical_yielded")
+    if yielded:
+        rows.append(["analytical, post-yield tangent stiffness", yielded.get("critical"),
+                     yielded.get("stable_side"), " ".join(yielded.get("overrides", []))])
     out = _table(["edge", f"{res['param']}", "stable side", "bracket / note"], rows)
     for note in ("message", "late_abort"):
         if res.get(note):
