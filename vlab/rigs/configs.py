@@ -35,6 +35,7 @@ __all__ = [
     "spring_test",
     "bearing_test",
     "discrepancy_rig",
+    "with_dissipation",
     "DISCREPANCY_RIG",
     "CONFIGS",
     "make_rig",
@@ -277,6 +278,51 @@ def discrepancy_rig(timestep_s: float = 1e-4, *,
                     for j in range(4))
     return CarriageRigConfig(tuple(carriages), springs, (_ACT, _FIX), timestep_s,
                              "discrepancy_rig")
+
+
+def with_dissipation(config: CarriageRigConfig, *, bearing_damping_N_s_m=None,
+                     coulomb_N=None, spring_damping_N_s_m=None) -> CarriageRigConfig:
+    """``config`` with its bearing and spring dissipation replaced (section 3.2.5).
+
+    The rig's damping has two sources, the linear bearings (absolute
+    motion: viscous ``damping_N_s_m`` and Coulomb ``friction_N`` per
+    carriage) and the springs (relative motion).  These are the *assumed*
+    values of :mod:`vlab.rigs.params` (Figure 3.9 is not in the text); this
+    lets a scenario vary them on any named configuration.
+
+    Parameters
+    ----------
+    config : CarriageRigConfig
+    bearing_damping_N_s_m, coulomb_N : float or sequence, optional
+        One number for every carriage or one per carriage (N.s/m, N).
+    spring_damping_N_s_m : float or sequence, optional
+        One number for every spring or one per spring slot (``None`` slots
+        included and left empty), N.s/m.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``rig.<keyword>`` (wrong count, non-number, negative).
+    """
+    from dataclasses import replace
+
+    n, ns = len(config.carriages), len(config.springs)
+    carriages = list(config.carriages)
+    for key, field_name, value in (("rig.bearing_damping_N_s_m", "damping_N_s_m",
+                                    bearing_damping_N_s_m),
+                                   ("rig.coulomb_N", "friction_N", coulomb_N)):
+        if value is None:
+            continue
+        if n == 0:
+            raise ScenarioError(key, value, f"rig {config.name} has no carriage")
+        for i, v in enumerate(_per(key, value, n)):
+            carriages[i] = replace(carriages[i], **{field_name: v})
+    springs = list(config.springs)
+    if spring_damping_N_s_m is not None:
+        for j, v in enumerate(_per("rig.spring_damping_N_s_m", spring_damping_N_s_m, ns)):
+            if springs[j] is not None:
+                springs[j] = replace(springs[j], damping_N_s_m=v)
+    return replace(config, carriages=tuple(carriages), springs=tuple(springs))
 
 
 #: Named configurations for the scenario layer.

@@ -40,6 +40,8 @@ __all__ = ["build_mujoco_plant", "section_params"]
 _DISCREPANCY_KEYS = ("masses_kg", "springs_N_m", "spring_damping_N_s_m", "bearing_damping_N_s_m",
                      "coulomb_N", "hardening_N_m3", "backlash_m", "hysteresis_k_N_m",
                      "hysteresis_fy_N", "gap_m", "gap_k_N_m", "gap_side")
+#: rig.* keys that also apply to every named carriage configuration (the assumed dissipation)
+_DISSIPATION_KEYS = ("spring_damping_N_s_m", "bearing_damping_N_s_m", "coulomb_N")
 _SPECIMEN_KEYS = ("rig.spring_N_mm", "rig.spring_hardening_N_m3", "rig.mass_kg",
                   "rig.damping_N_s_m")
 
@@ -163,13 +165,18 @@ def _rig_kwargs(sc, config: str) -> dict[str, Any]:
             raise ScenarioError(key, val, "must be > 0" if key == "rig.mass_kg" else "must be >= 0")
         kwarg, scale = reads[key]
         kw[kwarg] = float(val) * scale
-    # the discrepancy reference rig's own keys (docs/discrepancy.md): its keyword arguments
+    # the discrepancy reference rig's own keys (docs/discrepancy.md): its keyword arguments;
+    # the assumed bearing/spring dissipation also on the other named carriage configurations
+    from vlab.rigs.configs import CONFIGS
+
     for name in _DISCREPANCY_KEYS:
         val = sc.get(f"rig.{name}")
         if val is None:
             continue
-        if config != "discrepancy_rig":
-            raise ScenarioError(f"rig.{name}", val, "only used with rig.config = discrepancy_rig")
+        if config != "discrepancy_rig" and not (name in _DISSIPATION_KEYS and config in CONFIGS):
+            raise ScenarioError(f"rig.{name}", val, "only used with rig.config = discrepancy_rig"
+                                if name not in _DISSIPATION_KEYS else
+                                f"only used with a carriage configuration {sorted(CONFIGS)}")
         kw[name] = val
     return kw
 
@@ -181,11 +188,15 @@ def _make_rig(config: str, kw: dict[str, Any]):
 
         return ColumnRig(ColumnRigConfig(timestep_s=kw["timestep_s"]))
     from vlab.rigs.carriage import CarriageRig
-    from vlab.rigs.configs import CONFIGS
+    from vlab.rigs.configs import CONFIGS, with_dissipation
     from vlab.rigs.specimens import SPECIMENS
 
-    build = SPECIMENS[config][0] if config in SPECIMENS else CONFIGS[config]
-    return CarriageRig(build(**kw), meshes=False)
+    if config in SPECIMENS:
+        return CarriageRig(SPECIMENS[config][0](**kw), meshes=False)
+    if config == "discrepancy_rig":
+        return CarriageRig(CONFIGS[config](**kw), meshes=False)
+    extra = {k: kw.pop(k) for k in _DISSIPATION_KEYS if k in kw}
+    return CarriageRig(with_dissipation(CONFIGS[config](**kw), **extra), meshes=False)
 
 
 def _interface(sc, config: str, names: list[str], n_interface: int) -> list[str]:

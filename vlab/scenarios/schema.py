@@ -213,9 +213,12 @@ def _discrepancy_keys() -> dict[str, tuple[tuple[type, ...], str]]:
         f"rig.{key}": ((int, float, list), desc) for key, desc in (
             ("masses_kg", "carriage moving masses, kg (one or 3 numbers)"),
             ("springs_N_m", "spring rates k0..k3 from actuator 1, N/m (one or 4 numbers)"),
-            ("spring_damping_N_s_m", "relative damping per spring, N s/m (one or 4)"),
-            ("bearing_damping_N_s_m", "absolute (bearing) damping per carriage, N s/m (one or 3)"),
-            ("coulomb_N", "bearing Coulomb friction per carriage, N (one or 3)"),
+            ("spring_damping_N_s_m", "relative damping per spring, N s/m (one or 4; one or one per "
+                                     "spring slot on any carriage configuration)"),
+            ("bearing_damping_N_s_m", "absolute (bearing) damping per carriage, N s/m (one or 3; "
+                                      "any carriage configuration)"),
+            ("coulomb_N", "bearing Coulomb friction per carriage, N (one or 3; any carriage "
+                          "configuration)"),
             ("hardening_N_m3", "cubic spring hardening k3, N/m^3 (one or 4)"),
             ("backlash_m", "total free play per spring, m (one or 4)"),
             ("hysteresis_k_N_m", "Jenkins element stiffness per spring, N/m (one or 4)"),
