@@ -48,6 +48,27 @@ def run_once(delay_ms: float, overrides: list[str] | None = None, *,
     }
 
 
+def characterise_run(delay_ms: float = 4.7, overrides: list[str] | None = None, *,
+                     windows=((5.0, 20.0), (28.0, 34.0)), scenario: str = SCENARIO) -> list[dict]:
+    """The actuator's own delay and amplitude factor (d_com -> d_act, section 4.3) in
+    time windows of one full run: the second mode (7.86 Hz) is crossed near 31.4 s."""
+    from vlab.analysis.characterise import characterise
+
+    sets = [*(overrides or []), f"{KEY}={delay_ms!r}"]
+    exp = build_experiment(load_scenario(scenario, sets))
+    res = exp.executive.run(exp.duration_s)
+    out = []
+    for a, b in windows:
+        sel = (res.time_s >= a) & (res.time_s < b)
+        ch = characterise(res.time_s[sel], res.d_com[sel, 0], res.d_act[sel, 0],
+                          interpolation="factor", centre="mean")
+        out.append({"window_s": [a, b], "delay_mean_ms": ch.delay_mean_ms,
+                    "delay_std_ms": ch.delay_std_ms, "af_mean": ch.amplitude_factor_mean,
+                    "zc_delay_mean_ms": ch.zc_delay_mean_ms,
+                    "peak_disp_mm": 1e3 * float(abs(res.d_act[sel, 0]).max())})
+    return out
+
+
 def bisect_edge(overrides: list[str] | None = None, lo: float = 2.0, hi: float = 2.5,
                 resolution: float = 0.05, *, widen: float = 0.5, scenario: str = SCENARIO,
                 log=print) -> dict:
@@ -99,7 +120,13 @@ def main() -> None:
     ap.add_argument("--resolution", type=float, default=0.05, help="ms")
     ap.add_argument("--widen", type=float, default=0.5, help="ms")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--characterise", type=float, default=None, metavar="DELAY_MS",
+                    help="only characterise the actuator (d_com -> d_act) in one run")
     args = ap.parse_args()
+    if args.characterise is not None:
+        for row in characterise_run(args.characterise, args.sets):
+            print(json.dumps(row))
+        return
     out = bisect_edge(args.sets, args.lo, args.hi, args.resolution, widen=args.widen)
     print(json.dumps({"overrides": args.sets, "edge_ms": out["edge_ms"],
                       "unstable_ms": out["unstable_ms"], "stable_ms": out["stable_ms"]}))

@@ -25,6 +25,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from vlab.core.errors import ScenarioError
+from vlab.rigs.params import BEARING_DAMPING_N_S_M, BEARING_FRICTION_N, SPRING_DAMPING_N_S_M
 
 __all__ = ["AssumedParam", "ASSUMED", "TornadoRow", "tornado", "format_tornado",
            "applicable", "base_value", "FIDELITY_WARNINGS"]
@@ -90,11 +91,11 @@ _CARRIAGE_KEYS = ("rig.bearing_damping_N_s_m", "rig.coulomb_N", "rig.spring_damp
 
 #: The assumed inputs of the servo-hydraulic MuJoCo plant and its rigs.
 ASSUMED: tuple[AssumedParam, ...] = (
-    AssumedParam("rig.bearing_damping_N_s_m", 100.0, relative=0.5,
-                 source=f"{_RIG}: bearing viscous damping per carriage", rigs=_CARRIAGE),
-    AssumedParam("rig.coulomb_N", 20.0, relative=0.5,
-                 source=f"{_RIG}: bearing Coulomb friction per carriage", rigs=_CARRIAGE),
-    AssumedParam("rig.spring_damping_N_s_m", 10.0, relative=0.5,
+    AssumedParam("rig.bearing_damping_N_s_m", BEARING_DAMPING_N_S_M, relative=0.5,
+                 source=f"{_RIG}: bearing viscous damping (per kg of carriage)", rigs=_CARRIAGE),
+    AssumedParam("rig.coulomb_N", BEARING_FRICTION_N, relative=0.5,
+                 source=f"{_RIG}: bearing Coulomb friction (per kg of carriage)", rigs=_CARRIAGE),
+    AssumedParam("rig.spring_damping_N_s_m", SPRING_DAMPING_N_S_M, relative=0.5,
                  source=f"{_RIG}: spring relative damping (Table 6.2)", rigs=_CARRIAGE),
     AssumedParam("actuator.seal_coulomb_N", 60.0, relative=0.5, source=f"{_ACT}: seal friction"),
     AssumedParam("actuator.seal_static_N", 120.0, relative=0.5, minimum=60.0,

@@ -5,9 +5,14 @@ its source in the reference thesis.  The dataclasses validate themselves and
 raise :class:`vlab.core.ScenarioError` naming the offending key and value.
 
 Values the thesis gives only in a figure (Figure 3.9: bearing friction and
-viscous damping) are *assumed* defaults, chosen so that the linear-viscous
-equivalent over the 5-400 mm/s bearing test is close to the 180 N.s/m of
-Table 6.2; they are marked as such below.
+viscous damping) are *assumed* defaults, marked as such below.  The bearing
+friction and viscous damping of a carriage are proportional to its moving
+mass (the bearing load): the 151 kg carriage of Table 6.2 gets that table's
+180 N.s/m as its linear-viscous equivalent over the section 3.2.5 bearing
+test (5, 50, 100, ..., 400 mm/s), split 1 N : 5 N.s/m between Coulomb
+friction and viscous damping; the carriages of Table 4.3 (45-105 kg) then
+average the "~100 N.s/m" of section 4.4.7 with their spring
+(docs/actuator-calibration.md, "Section 4.2 stability edge").
 """
 
 from __future__ import annotations
@@ -29,6 +34,10 @@ __all__ = [
     "SPRING_DAMPING_N_S_M",
     "BEARING_FRICTION_N",
     "BEARING_DAMPING_N_S_M",
+    "BEARING_FRICTION_N_PER_KG",
+    "BEARING_DAMPING_N_S_M_PER_KG",
+    "BEARING_REFERENCE_MASS_KG",
+    "BEARING_REFERENCE_LINEAR_N_S_M",
     "ACTUATOR_RATING_N",
     "CarriageSpec",
     "SpringSpec",
@@ -54,10 +63,26 @@ PISTON_WITH_LOAD_CELL_MASS_KG = 11.0
 LOAD_CELL_REACTING_MASS_KG = 0.23
 #: Relative (spring) viscous damping per spring, Table 6.2.
 SPRING_DAMPING_N_S_M = 10.0
-#: Bearing Coulomb friction per carriage -- ASSUMED (Figure 3.9 values not in the text).
-BEARING_FRICTION_N = 20.0
-#: Bearing viscous damping per carriage -- ASSUMED (Figure 3.9 values not in the text).
-BEARING_DAMPING_N_S_M = 100.0
+#: Carriage of Table 6.2 whose bearings the table's absolute damping describes (DOF 11), kg.
+BEARING_REFERENCE_MASS_KG = 151.0
+#: Linear-viscous equivalent of those bearings over the section 3.2.5 test, Table 6.2.
+BEARING_REFERENCE_LINEAR_N_S_M = 180.0
+#: Coulomb friction per viscous damping of the bearings -- ASSUMED (Figure 3.9 not in the
+#: text; 20 N with 100 N.s/m before the Section 4.2 recalibration), N per N.s/m.
+_BEARING_FC_PER_C = 0.2
+#: sum(v) / sum(v^2) over the section 3.2.5 test velocities (5, 50, ..., 400 mm/s), s/m:
+#: the through-origin linear fit of ``F_c + c v`` is ``c + F_c * _BEARING_TEST_MOMENT``.
+_BEARING_TEST_MOMENT = (0.005 + 0.05 * 36) / (0.005 ** 2 + 0.05 ** 2 * 204)
+#: Bearing viscous damping per kg of carriage -- ASSUMED: the Table 6.2 reference carriage
+#: has the linear equivalent 180 N.s/m (0.698 N.s/m per kg).
+BEARING_DAMPING_N_S_M_PER_KG = BEARING_REFERENCE_LINEAR_N_S_M / (
+    BEARING_REFERENCE_MASS_KG * (1.0 + _BEARING_FC_PER_C * _BEARING_TEST_MOMENT))
+#: Bearing Coulomb friction per kg of carriage -- ASSUMED (0.140 N per kg).
+BEARING_FRICTION_N_PER_KG = _BEARING_FC_PER_C * BEARING_DAMPING_N_S_M_PER_KG
+#: Bearing Coulomb friction of the 45 kg empty carriage -- ASSUMED (6.3 N).
+BEARING_FRICTION_N = BEARING_FRICTION_N_PER_KG * 45.0
+#: Bearing viscous damping of the 45 kg empty carriage -- ASSUMED (31.4 N.s/m).
+BEARING_DAMPING_N_S_M = BEARING_DAMPING_N_S_M_PER_KG * 45.0
 #: Dynamic rating of the 10 kN actuators, Table 3.1.
 ACTUATOR_RATING_N = 10.0e3
 
@@ -78,10 +103,14 @@ class CarriageSpec:
         empty assembly plus 20 kg ballast plates (the last one partial) as
         separate geoms; below 45 kg (e.g. the 35 kg of Figure 3.6) the
         carriage body itself carries the mass.
-    friction_N : float
-        Bearing Coulomb friction, N (MuJoCo ``frictionloss``).
-    damping_N_s_m : float
-        Bearing (absolute) viscous damping, N.s/m (joint ``damping``).
+    friction_N : float or None
+        Bearing Coulomb friction, N (MuJoCo ``frictionloss``); ``None``:
+        :data:`BEARING_FRICTION_N_PER_KG` times ``mass_kg`` (assumed).
+    damping_N_s_m : float or None
+        Bearing (absolute) viscous damping, N.s/m (joint ``damping``);
+        ``None``: :data:`BEARING_DAMPING_N_S_M_PER_KG` times ``mass_kg``
+        (assumed).  The bearing load is the carriage's weight, so both scale
+        with the moving mass.
     stop_gap_m : float or None
         ``None``: no stop.  A number adds a gapped spring stop between the
         carriage and the frame (the dead-zone gap of section 5.3.3): it
@@ -95,14 +124,18 @@ class CarriageSpec:
     """
 
     mass_kg: float = 45.0
-    friction_N: float = BEARING_FRICTION_N
-    damping_N_s_m: float = BEARING_DAMPING_N_S_M
+    friction_N: float | None = None
+    damping_N_s_m: float | None = None
     stop_gap_m: float | None = None
     stop_stiffness_N_m: float = 0.0
     stop_side: int = 1
 
     def __post_init__(self) -> None:
         _check_number("carriage.mass_kg", self.mass_kg, strict=True)
+        if self.friction_N is None:
+            object.__setattr__(self, "friction_N", BEARING_FRICTION_N_PER_KG * self.mass_kg)
+        if self.damping_N_s_m is None:
+            object.__setattr__(self, "damping_N_s_m", BEARING_DAMPING_N_S_M_PER_KG * self.mass_kg)
         _check_number("carriage.friction_N", self.friction_N)
         _check_number("carriage.damping_N_s_m", self.damping_N_s_m)
         _check_number("carriage.stop_stiffness_N_m", self.stop_stiffness_N_m)
