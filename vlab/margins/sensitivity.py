@@ -266,5 +266,12 @@ def format_tornado(rows: Sequence[TornadoRow], base_edge: float | None = None,
     return "\n".join(lines)
 
 
-#: Per scenario: what is known about its measured edge against the reference.
-FIDELITY_WARNINGS: dict[str, str] = {}
+#: Per scenario: what is known about its measured edge against the reference (the margins
+#: output carries it; docs/actuator-calibration.md, "Section 4.2 stability edge").
+FIDELITY_WARNINGS: dict[str, str] = {
+    "delay-estimate": (
+        "the compensation.delay_ms edge (3.15 ms measured; the reference thesis, section 4.2: "
+        "between 3.0 and 3.1 ms) rests on the assumed bearing damping of the 45 kg carriage "
+        "(mass-scaled from Table 6.2; Figure 3.9 is not in the text): +/-50 % of it moves the "
+        "edge by 1.1 ms"),
+}
