@@ -110,3 +110,19 @@ def test_rig_dissipation_keys_reach_a_named_configuration():
         with_dissipation(preliminary_3_3(), coulomb_N=[1.0, 2.0])
     with pytest.raises(ScenarioError, match="rig.bearing_damping_N_s_m"):
         with_dissipation(preliminary_3_3(), bearing_damping_N_s_m=-1.0)
+
+
+@pytest.mark.slow
+def test_delay_estimate_edge_lies_near_the_reference():
+    """Section 4.2: 3.0 ms goes unstable at the second mode; vlab's edge is 3.15 ms
+    (docs/actuator-calibration.md), so 3.0 ms aborts and 3.3 ms completes (two 40 s runs)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+    from delay_estimate_margin import run_once
+
+    short, fine = run_once(3.0), run_once(3.3)
+    assert not short["completed"] and "velocity" in short["abort_reason"]
+    assert short["abort_time_s"] > 28.0  # past the first mode: the second mode runs away
+    assert fine["completed"] and fine["rms_crit_pct"] < 8.0
