@@ -112,9 +112,16 @@ def test_adaptive_estimators_beat_the_constant_estimate_in_test_a(estimator):
 # ---------------------------------------------------------------- delay estimate (4.2)
 
 def test_delay_estimate_sensitivity_section_4_2():
-    """4.7 ms tracks; a too-short estimate degrades; a much too short one goes unstable."""
+    """4.7 ms tracks; a too-short estimate degrades; a much too short one goes unstable.
+
+    The short estimate is 3.0 ms: over the first 10 s of the sweep (0-2.5 Hz) it stays
+    stable.  Over the full 40 s sweep it goes unstable at the second mode, as in the
+    reference (the edge is 3.15 ms, docs/actuator-calibration.md).  2.0 ms, used here
+    before the bearing recalibration, now sets off the lightly damped second mode by
+    itself and trips the velocity interlock at 9.98 s.
+    """
     good = _run("delay-estimate", "duration_s=10", "compensation.delay_ms=4.7")
-    short = _run("delay-estimate", "duration_s=10", "compensation.delay_ms=2.0")
+    short = _run("delay-estimate", "duration_s=10", "compensation.delay_ms=3.0")
     none = _run("delay-estimate", "duration_s=10", "compensation.delay_ms=0.0")
     assert good.status == "completed" and short.status == "completed"
     assert _rms(short) > 2.0 * _rms(good)
