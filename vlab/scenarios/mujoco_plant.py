@@ -15,6 +15,10 @@ on a named rig configuration (:data:`vlab.rigs.configs.CONFIGS`):
   ``rig.damping_N_s_m`` -- parameters of the Chapter 4 specimens
   (:data:`vlab.rigs.specimens.SPECIMENS`: ``spring_test``, ``sdof``,
   ``opposed_sdof``);
+* ``rig.bearing_damping_N_s_m``, ``rig.coulomb_N``, ``rig.spring_damping_N_s_m`` -- the
+  assumed bearing and spring dissipation (:mod:`vlab.rigs.params`), on the discrepancy rig
+  and on any named carriage configuration
+  (:func:`vlab.rigs.configs.with_dissipation`);
 * ``rig.timestep_ms`` -- MuJoCo physics step (default 0.1 ms, two per
   controller period);
 * ``actuator.<field>`` / ``controller.<field>`` -- any field of
