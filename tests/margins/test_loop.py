@@ -44,7 +44,7 @@ def test_a_run_on_the_linear_plant_grows_at_the_predicted_rate():
     # it; its amplitude is read at the mode's frequency over 2 s windows
     loop = linear_loop("delay-estimate", ["compensation.delay_ms=1.5", "duration_s=14",
                                           "excitation.f_start_hz=10.0", "excitation.f_end_hz=10.0",
-                                          "excitation.amplitude_mm=0.01"],
+                                          "excitation.amplitude_mm=1e-5"],
                        delay_s=4.7e-3, amplitude=1.0)
     mode = loop.mode()
     assert mode.growth_per_s > 0.3 and 7.8 < mode.frequency_hz < 8.0
