@@ -34,7 +34,8 @@ from vlab.core.errors import ModelError, ScenarioError
 from vlab.runs.folder import staged_folder
 from vlab.runs.run import default_folder
 
-__all__ = ["analytical_for", "prepare_out", "row_dict", "staged", "write_outputs"]
+__all__ = ["analytical_for", "fidelity_warning", "prepare_out", "row_dict", "staged",
+           "write_outputs"]
 
 
 def prepare_out(out: str | Path | None, scenario: str, *, force: bool = False) -> Path:
@@ -111,12 +112,25 @@ def _map_tables(base: Path, m: dict) -> None:
     (base / "map.md").write_text("\n".join(md) + "\n")
 
 
+def fidelity_warning(scenario: str) -> str | None:
+    """What is known about this scenario's margin against the reference (or ``None``)."""
+    from vlab.margins.sensitivity import FIDELITY_WARNINGS
+    from vlab.scenarios.loader import load_scenario
+
+    try:
+        name = load_scenario(scenario, []).get("name")
+    except ScenarioError:
+        return None
+    return FIDELITY_WARNINGS.get(name)
+
+
 def write_outputs(base: Path, res: dict) -> None:
     """``margins.json``, the 2-D tables and figure, and ``report.html`` into ``base``."""
     from vlab.viz.margins_report import map_figure, write_margins_report
     from vlab.viz.report import plt
 
     _relative(res, base)
+    res.setdefault("fidelity_warning", fidelity_warning(res["scenario"]))
     if res.get("map") is not None:
         _map_tables(base, res["map"])
         fig = map_figure(res["map"], res.get("analytical_rows"))

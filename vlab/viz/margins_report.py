@@ -155,6 +155,8 @@ def _map_section(res: dict) -> str:
 def write_margins_report(path: str | Path, res: dict) -> Path:
     """``report.html`` of a ``margins.json`` dict (1-D edge or 2-D ``map``)."""
     parts = [f"<p>{html.escape(res.get('definition', ''))}.</p>\n"]
+    if res.get("fidelity_warning"):
+        parts.append(f"<p class=\"abort\">Fidelity: {html.escape(res['fidelity_warning'])}.</p>\n")
     if res.get("map") is not None:
         parts.append(_map_section(res))
     else:
