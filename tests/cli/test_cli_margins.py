@@ -11,8 +11,8 @@ import pytest
 from vlab.cli import main
 
 #: a short, robust set-up of delay-estimate: 2.5 s sweep 7.5-9 Hz across the second
-#: mode (7.86 Hz); individual runs: delay 0.5 ms aborts (velocity interlock at 2.2 s),
-#: 1.0 ms completes (rms_crit 19 %)
+#: mode (7.86 Hz); individual runs: delay 1.5 ms aborts (velocity interlock at 2.1 s),
+#: 2.0 ms completes
 SHORT = ["--duration", "2.5", "--set", "excitation.f_start_hz=7.5",
          "--set", "excitation.f_end_hz=9.0"]
 
@@ -20,20 +20,20 @@ SHORT = ["--duration", "2.5", "--set", "excitation.f_start_hz=7.5",
 def test_measured_edge_of_the_delay_estimate(tmp_path, capsys):
     out = tmp_path / "m"
     rc = main(["margins", "delay-estimate", "--param", "compensation.delay_ms",
-               "--range", "0:1.2", "--tol", "0.7", "--scheduler", "synchronous", "--quiet",
+               "--range", "0:2.4", "--tol", "0.7", "--scheduler", "synchronous", "--quiet",
                "--out", str(out), *SHORT])
     assert rc == 0
     res = json.loads((out / "margins.json").read_text())
-    assert res["param"] == "compensation.delay_ms" and res["range"] == [0.0, 1.2]
+    assert res["param"] == "compensation.delay_ms" and res["range"] == [0.0, 2.4]
     assert res["stable_side"] == "above"  # a longer delay estimate compensates more
     runs = {r["value"]: r for r in res["runs"]}
     assert not runs[0.0]["stable"] and "velocity" in runs[0.0]["reason"]
-    assert runs[1.2]["stable"] and runs[1.2]["status"] == "completed"
+    assert runs[2.4]["stable"] and runs[2.4]["status"] == "completed"
     ok, bad = res["bracket"]
     assert runs[ok]["stable"] and not runs[bad]["stable"] and abs(ok - bad) <= 0.7
     assert min(ok, bad) < res["critical"] < max(ok, bad)
-    # the edge from individual runs lies in (0.5, 1.0) ms
-    assert abs(res["critical"] - 0.75) <= 0.25 + 0.35
+    # the edge from individual runs lies in (1.5, 2.0) ms
+    assert abs(res["critical"] - 1.75) <= 0.25 + 0.35
     # monotone: every run below the edge aborted, every run above completed
     assert all(r["stable"] == (r["value"] > res["critical"]) for r in res["runs"])
     # no run is within the 10 % rms_crit bound at this short, fast sweep: no error edge
@@ -119,8 +119,8 @@ def test_external_cluster_gives_the_local_map(tmp_path):
         with Client(address, timeout="30s") as c:
             c.wait_for_workers(2, timeout=120)
         grid = ["margins", "delay-estimate", "--param", "compensation.delay_ms", "--range",
-                "0:1.2", "--param", "compensation.amplitude_factor", "--range", "0.95:1.05",
-                "--points", "3,2", "--quiet", *SHORT]
+                "0:2.4", "--param", "compensation.amplitude_factor", "--range", "0.95:1.05",
+                "--points", "3,2", "--quiet", "--no-analytical", *SHORT]
         assert main([*grid, "--scheduler", address, "--out", str(tmp_path / "ext")]) == 0
     finally:
         for p in procs[::-1]:
@@ -133,7 +133,7 @@ def test_external_cluster_gives_the_local_map(tmp_path):
     assert ext["map"] == local["map"]
     assert [(r["value"], r["rms_crit"], r["t_abort_s"]) for r in ext["runs"]] == [
         (r["value"], r["rms_crit"], r["t_abort_s"]) for r in local["runs"]]
-    # the grid's physics: no compensation-free margin at 0 ms, stable at 1.2 ms
+    # the grid's physics: no compensation-free margin at 0 ms, stable at 2.4 ms
     assert [row[0] for row in ext["map"]["stable"]] == [False, False]
     assert [row[-1] for row in ext["map"]["stable"]] == [True, True]
     for name in ("map.csv", "map.md", "map.png", "report.html"):
@@ -172,8 +172,9 @@ def test_sensitivity_table_written(tmp_path, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "vlab.margins.sensitivity", fake)
     out = tmp_path / "m"
     assert main(["margins", "delay-estimate", "--param", "compensation.delay_ms", "--range",
-                 "0:4", "--tol", "0.05", "--sensitivity", "--scheduler", "synchronous",
-                 "--quiet", "--duration", "5", "--out", str(out)]) == 0
+                 "0:4", "--tol", "0.05", "--sensitivity", "--no-analytical",
+                 "--scheduler", "synchronous", "--quiet", "--duration", "5",
+                 "--out", str(out)]) == 0
     res = json.loads((out / "margins.json").read_text())
     assert calls == [["duration_s=5.0"]]
     assert abs(res["critical"] - 1.3) <= 0.025

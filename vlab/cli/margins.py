@@ -51,6 +51,8 @@ def add_arguments(p) -> None:
     p.add_argument("--workers", default=None, metavar="N", help="local worker processes")
     p.add_argument("--sensitivity", action="store_true",
                    help="tornado table: the edge with each assumed input perturbed")
+    p.add_argument("--no-analytical", action="store_true",
+                   help="skip the predicted edge of the linearised loop (seconds to a minute)")
     p.add_argument("--explain", action="store_true",
                    help="where measured and predicted edges differ by > 20 %%, re-measure with "
                    "each effect the linear model lacks switched off (friction, non-linearity)")
@@ -125,7 +127,7 @@ def _plan(args) -> dict:
 def handle(args) -> int:
     """CLI handler of ``vlab margins``."""
     from vlab.margins.measured import measure_edge, stability_map
-    from vlab.margins.output import analytical_for, prepare_out, staged, write_outputs
+    from vlab.margins.output import prepare_out, staged, write_outputs
     from vlab.runs.sweep import Sweep
 
     if args.update_baseline is not None:
@@ -141,7 +143,7 @@ def handle(args) -> int:
                                 overrides=plan["overrides"], tol=plan["tol"],
                                 crit_bound=plan["bound"])
             res = {"scenario": args.scenario, **edge.to_dict()}
-            res.update(analytical_for(args.scenario, key, lo, hi, plan["overrides"]))
+            res.update(_predicted(args, key, lo, hi, plan["overrides"]))
             if plan["sensitivity"] is not None:
                 res["sensitivity"] = _tornado(plan, args, sweep, tmp)
             if args.explain:
@@ -151,13 +153,22 @@ def handle(args) -> int:
             m = stability_map(args.scenario, (k1, r1, n1), (k2, r2, n2), sweep=sweep,
                               runs_dir=runs_dir, overrides=plan["overrides"],
                               crit_bound=plan["bound"])
-            res = _map_result(args.scenario, m, plan["overrides"])
+            res = _map_result(args.scenario, m, plan["overrides"], not args.no_analytical)
         write_outputs(tmp, res)
     _print(res, out)
     return 0
 
 
-def _map_result(scenario: str, m, overrides: list[str]) -> dict:
+def _predicted(args, key: str, lo: float, hi: float, overrides: list[str]) -> dict:
+    """The analytical edge (``analytical_for``), unless ``--no-analytical``."""
+    from vlab.margins.output import analytical_for
+
+    if args.no_analytical:
+        return {"analytical": None, "analytical_reason": "not computed (--no-analytical)"}
+    return analytical_for(args.scenario, key, lo, hi, overrides)
+
+
+def _map_result(scenario: str, m, overrides: list[str], predict: bool = True) -> dict:
     from vlab.margins.output import analytical_for
 
     d = m.to_dict()
@@ -167,7 +178,8 @@ def _map_result(scenario: str, m, overrides: list[str]) -> dict:
 
     r2 = d["values2"][0], d["values2"][-1]
     mk2 = margin_key(scenario, k2, min(r2), max(r2), overrides)
-    rows = [analytical_for(scenario, k1, lo, hi, [*overrides, mk2.override(v)])
+    rows = [analytical_for(scenario, k1, lo, hi, [*overrides, mk2.override(v)]) if predict
+            else {"analytical": None, "analytical_reason": "not computed (--no-analytical)"}
             for v in m.values2]
     return {"scenario": scenario, "param": [k1, k2],
             "range": [[d["values1"][0], d["values1"][-1]], [d["values2"][0], d["values2"][-1]]],
