@@ -85,7 +85,7 @@ def row_dict(row: Any) -> dict:
         return dataclasses.asdict(row)
     if hasattr(row, "_asdict"):
         return dict(row._asdict())
-    names = ("key", "base_value", "perturbed_lo", "perturbed_hi", "edge_lo", "edge_hi")
+    names = ("key", "base_value", "value_lo", "value_hi", "edge_lo", "edge_hi")
     return dict(zip(names, row, strict=True))
 
 
@@ -114,14 +114,14 @@ def _map_tables(base: Path, m: dict) -> None:
 
 def fidelity_warning(scenario: str) -> str | None:
     """What is known about this scenario's margin against the reference (or ``None``)."""
-    from vlab.margins.sensitivity import FIDELITY_WARNINGS
+    from vlab.margins import sensitivity
     from vlab.scenarios.loader import load_scenario
 
     try:
         name = load_scenario(scenario, []).get("name")
     except ScenarioError:
         return None
-    return FIDELITY_WARNINGS.get(name)
+    return getattr(sensitivity, "FIDELITY_WARNINGS", {}).get(name)
 
 
 def write_outputs(base: Path, res: dict) -> None:

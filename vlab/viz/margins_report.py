@@ -23,7 +23,8 @@ from matplotlib.colors import ListedColormap
 
 from vlab.viz.report import _STYLE, _fmt, _png, plt
 
-__all__ = ["DIFFERENCE_PCT", "edge_figure", "map_figure", "write_margins_report"]
+__all__ = ["DIFFERENCE_PCT", "edge_figure", "map_figure", "tornado_figure",
+           "write_margins_report"]
 
 #: relative difference (%) between measured and predicted edges worth explaining
 DIFFERENCE_PCT = 20.0
@@ -84,6 +85,32 @@ def edge_figure(res: dict):
     ax.set_xlabel(res["param"])
     ax.set_ylabel("rms_crit (%)")
     ax.legend(fontsize=8)
+    return fig
+
+
+def tornado_figure(rows: list[dict], base_edge: float | None = None, unit: str = ""):
+    """The tornado: each assumed input's edge at its low and high value, widest swing on top.
+
+    ``rows`` are tornado rows as dicts (``key``, ``value_lo``, ``value_hi``,
+    ``edge_lo``, ``edge_hi``); rows without both edges are left out.
+    """
+    done = [r for r in rows if r.get("edge_lo") is not None and r.get("edge_hi") is not None]
+    done.sort(key=lambda r: abs(r["edge_hi"] - r["edge_lo"]))
+    fig, ax = plt.subplots(figsize=(6.4, 0.45 * len(done) + 1.2))
+    for i, r in enumerate(done):
+        lo, hi = r["edge_lo"], r["edge_hi"]
+        ax.barh(i, hi - lo, left=lo, color="#c33" if hi < lo else "#2a7", height=0.6)
+        for edge, value, left in ((lo, r["value_lo"], lo <= hi), (hi, r["value_hi"], hi < lo)):
+            ax.text(edge, i, f"{value:g}  " if left else f"  {value:g}", va="center",
+                    ha="right" if left else "left", fontsize=7)
+    ax.set_yticks(range(len(done)), [r["key"] for r in done], fontsize=8)
+    if base_edge is not None:
+        ax.axvline(base_edge, color="k", lw=1, label="base edge")
+        ax.legend(fontsize=8)
+    ax.set_xlabel(f"edge {unit}".strip() + "; labels: the input's values")
+    ends = [e for r in done for e in (r["edge_lo"], r["edge_hi"])] or [0.0, 1.0]
+    pad = 0.15 * (max(ends) - min(ends) or 1.0)
+    ax.set_xlim(min(ends) - pad, max(ends) + pad)
     return fig
 
 
@@ -165,6 +192,7 @@ def write_margins_report(path: str | Path, res: dict) -> Path:
     if res.get("sensitivity"):
         cols = list(res["sensitivity"][0])
         parts += ["<h2>Sensitivity (tornado)</h2>\n",
+                  f"<img alt=\"tornado\" src=\"{_png(tornado_figure(res['sensitivity']))}\">\n",
                   _table(cols, [[row[c] for c in cols] for row in res["sensitivity"]])]
     if res.get("explanation"):
         rows = [[r["effect"], " ".join(r["overrides"]), r["measured"], r["gap_before"],
