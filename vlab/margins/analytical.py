@@ -172,8 +172,11 @@ def _frozen_transfer(scenario: str, overrides: list[str], key: str, loop_kw: dic
     if loop_kw.get("transfer", "delay") == "identified":
         return {**loop_kw, "transfer": probe.transfer}
     fit = probe.notes.get("identified", {})
-    delay = loop_kw.get("delay_s") or np.asarray(fit.get("delay_s"), float)
-    amp = loop_kw.get("amplitude") or np.asarray(fit.get("amplitude"), float)
+    delay, amp = loop_kw.get("delay_s"), loop_kw.get("amplitude")
+    if delay is None:
+        delay = np.asarray(fit.get("delay_s"), float)
+    if amp is None:
+        amp = np.asarray(fit.get("amplitude"), float)
     return {**loop_kw, "delay_s": delay, "amplitude": amp}
 
 
