@@ -154,41 +154,27 @@ def _fake_run(job):
 
 
 def test_sensitivity_table_written(tmp_path, monkeypatch, capsys):
-    import types
-
     import vlab.runs.sweep as sweep
+    from vlab.margins import sensitivity
 
     monkeypatch.setattr(sweep, "run_job", _fake_run)
-    fake = types.ModuleType("vlab.margins.sensitivity")
-    calls = []
-
-    def tornado(edge_fn, base_overrides, assumed=None):
-        calls.append(list(base_overrides))
-        lo = edge_fn([*base_overrides, "compensation.amplitude_factor=0.8"])
-        hi = edge_fn([*base_overrides, "compensation.amplitude_factor=1.2"])
-        return [("compensation.amplitude_factor", 1.0, 0.8, 1.2, lo, hi)]
-
-    fake.tornado = tornado
-    monkeypatch.setitem(sys.modules, "vlab.margins.sensitivity", fake)
+    # one assumed input, moved 20 % either way: the stand-in edge follows the amplitude factor
+    one = (sensitivity.AssumedParam("compensation.amplitude_factor", 1.0, relative=0.2,
+                                    source="stand-in"),)
+    monkeypatch.setattr(sensitivity, "ASSUMED", one)
     out = tmp_path / "m"
     assert main(["margins", "delay-estimate", "--param", "compensation.delay_ms", "--range",
                  "0:4", "--tol", "0.05", "--sensitivity", "--no-analytical",
                  "--scheduler", "synchronous", "--quiet", "--duration", "5",
                  "--out", str(out)]) == 0
     res = json.loads((out / "margins.json").read_text())
-    assert calls == [["duration_s=5.0"]]
     assert abs(res["critical"] - 1.3) <= 0.025
     # the stand-in edge moves against the amplitude factor: 1.5 ms at 0.8, 1.1 ms at 1.2
     (row,) = res["sensitivity"]
-    assert row["key"] == "compensation.amplitude_factor"
+    assert row["key"] == "compensation.amplitude_factor" and row["source"] == "stand-in"
     assert abs(row["edge_lo"] - 1.5) <= 0.025 and abs(row["edge_hi"] - 1.1) <= 0.025
+    assert abs(row["swing"] - 0.4) <= 0.05
     # error edge: rms_crit 20 - 4 d crosses 10 % at d = 2.5 ms (d = delay + 0.1)
     assert abs(res["critical_error"] - 2.4) <= 0.025
     assert "Sensitivity" in (out / "report.html").read_text()
-
-
-def test_sensitivity_without_the_module_is_bad_input(tmp_path, monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "vlab.margins.sensitivity", None)
-    assert main(["margins", "delay-estimate", "--param", "compensation.delay_ms", "--range",
-                 "0:4", "--sensitivity", "--out", str(tmp_path / "m")]) == 2
-    assert "--sensitivity" in capsys.readouterr().err and not list(tmp_path.iterdir())
+    assert "compensation.amplitude_factor" in capsys.readouterr().err

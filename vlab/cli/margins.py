@@ -110,18 +110,10 @@ def _plan(args) -> dict:
     if len(args.param) == 2 and (len(points) != 2 or min(points) < 2):
         raise ScenarioError("--points", args.points, "expected N1,N2, each >= 2")
     workers = None if args.workers is None else _whole("--workers", args.workers)
-    sensitivity = None
-    if args.sensitivity:
-        if len(args.param) != 1:
-            raise ScenarioError("--sensitivity", True, "only with one --param (a 1-D edge)")
-        try:
-            from vlab.margins import sensitivity
-        except ImportError:
-            raise ScenarioError("--sensitivity", True, "vlab.margins.sensitivity is not "
-                                "available in this version") from None
+    if args.sensitivity and len(args.param) != 1:
+        raise ScenarioError("--sensitivity", True, "only with one --param (a 1-D edge)")
     return {"overrides": overrides, "ranges": ranges, "tol": tol, "workers": workers,
-            "bound": DEFAULT_CRIT_BOUND_PCT if bound is None else bound, "points": points,
-            "sensitivity": sensitivity}
+            "bound": DEFAULT_CRIT_BOUND_PCT if bound is None else bound, "points": points}
 
 
 def handle(args) -> int:
@@ -144,7 +136,7 @@ def handle(args) -> int:
                                 crit_bound=plan["bound"])
             res = {"scenario": args.scenario, **edge.to_dict()}
             res.update(_predicted(args, key, lo, hi, plan["overrides"]))
-            if plan["sensitivity"] is not None:
+            if args.sensitivity:
                 res["sensitivity"] = _tornado(plan, args, sweep, tmp)
             if args.explain:
                 res["explanation"] = _explain(res, plan, args, sweep, tmp)
@@ -196,18 +188,13 @@ def _map_result(scenario: str, m, overrides: list[str], predict: bool = True) ->
 
 def _tornado(plan: dict, args, sweep, tmp: Path) -> list[dict]:
     """The tornado table of :func:`vlab.margins.sensitivity.tornado`, one measured edge per row."""
-    import inspect
+    from vlab.margins import sensitivity
 
-    from vlab.margins.output import row_dict
-
-    sens = plan["sensitivity"]
     edge_fn = _edge_fn(plan, args, sweep, tmp / "sensitivity")
-    kw = {"scenario": args.scenario} if "scenario" in inspect.signature(sens.tornado).parameters \
-        else {}
-    rows = sens.tornado(edge_fn, list(plan["overrides"]), **kw)
-    if hasattr(sens, "format_tornado"):
-        sys.stderr.write(sens.format_tornado(rows) + "\n")
-    return [row_dict(r) for r in rows]
+    rows = sensitivity.tornado(edge_fn, list(plan["overrides"]), sensitivity.ASSUMED,
+                               scenario=args.scenario)
+    sys.stderr.write(sensitivity.format_tornado(rows) + "\n")
+    return [r.to_dict() for r in rows]
 
 
 def _edge_fn(plan: dict, args, sweep, base: Path):

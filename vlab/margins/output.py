@@ -23,7 +23,6 @@
 from __future__ import annotations
 
 import csv
-import dataclasses
 import json
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -34,7 +33,7 @@ from vlab.core.errors import ModelError, ScenarioError
 from vlab.runs.folder import staged_folder
 from vlab.runs.run import default_folder
 
-__all__ = ["analytical_for", "fidelity_warning", "prepare_out", "row_dict", "staged",
+__all__ = ["analytical_for", "fidelity_warning", "prepare_out", "staged",
            "write_outputs"]
 
 
@@ -77,18 +76,6 @@ def analytical_for(scenario: str, key: str, lo: float, hi: float,
     return out
 
 
-def row_dict(row: Any) -> dict:
-    """A tornado row (its ``to_dict``, a dataclass, named tuple or tuple) as a dict."""
-    if hasattr(row, "to_dict"):
-        return row.to_dict()
-    if dataclasses.is_dataclass(row):
-        return dataclasses.asdict(row)
-    if hasattr(row, "_asdict"):
-        return dict(row._asdict())
-    names = ("key", "base_value", "value_lo", "value_hi", "edge_lo", "edge_hi")
-    return dict(zip(names, row, strict=True))
-
-
 def _relative(res: dict, base: Path) -> None:
     for r in res.get("runs", []):
         try:
@@ -121,7 +108,7 @@ def fidelity_warning(scenario: str) -> str | None:
         name = load_scenario(scenario, []).get("name")
     except ScenarioError:
         return None
-    return getattr(sensitivity, "FIDELITY_WARNINGS", {}).get(name)
+    return sensitivity.FIDELITY_WARNINGS.get(name)
 
 
 def write_outputs(base: Path, res: dict) -> None:
