@@ -77,11 +77,6 @@ def section_params(sc, prefix: str, cls: type):
         raise ScenarioError(key, exc.value, exc.reason) from None
 
 
-def _hold(t: float) -> float:
-    """Command of an actuator held at its central position (m)."""
-    return 0.0
-
-
 def build_mujoco_plant(sc, sub_step_s: float, n_interface: int,
                        sweep: Callable | None, *, force_scale: float = 1.0,
                        drives: dict[str, Callable[[float], float]] | None = None
@@ -122,13 +117,14 @@ def build_mujoco_plant(sc, sub_step_s: float, n_interface: int,
     commands, exc = _commands(sc, config, names, interface, sweep, drives or {})
     held = [n for n in names if n not in interface and n not in commands]
     for n in held:  # hydraulics on, holding the central position (a "stationary" actuator)
-        commands[n] = _hold
+        commands[n] = 0.0
     with renamed({"sub_step_s": ("sub_step_ms", 1e3), "force_scale": "physical.force_scale"}):
         plant = ServoHydraulicPlant(
             rig, tuple(interface), sub_step_s=sub_step_s, drives=commands,
             actuator=section_params(sc, "actuator", ActuatorParams),
             controller=section_params(sc, "controller", ControllerParams),
             limits=_interlocks(sc), force_scale=force_scale, seed=int(sc.get("seed")),
+            kernels=sc.get("kernels"),
         )
     K, C = rig.interface_stiffness(list(interface))  # what the specimen presents (both rigs)
     info = {"rig_config": config, "interface": list(interface), "excitation_actuator": exc,

@@ -105,6 +105,9 @@ class TopLevel:
     experiment: str = param("hybrid", choices=("hybrid", "open-loop"),
                             doc="hybrid test, or commands straight to the actuators")
     seed: int = param(0, doc="measurement-noise seed")
+    kernels: str = param("compiled", choices=("compiled", "reference"),
+                         doc="hot path: compiled kernels (numba), or the plain-Python reference "
+                             "(same results)")
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,12 @@ from vlab.core.checks import check_number
 from vlab.core.errors import ScenarioError
 from vlab.transfer.actuator import STROKE_M
 
-__all__ = ["CommandChain", "ControllerParams", "PIDLController", "Transducer", "quantise"]
+__all__ = ["NOISE_BLOCK", "CommandChain", "ControllerParams", "PIDLController", "Transducer",
+           "quantise"]
+
+
+#: noise values a transducer draws from its generator at a time
+NOISE_BLOCK = 8192
 
 
 def quantise(value: float, full_scale: float, bits: int) -> float:
@@ -237,11 +242,15 @@ class Transducer:
         self._noise: list[float] = []
         self._k = 0
 
+    def draw_block(self) -> np.ndarray:
+        """The next :data:`NOISE_BLOCK` noise values of its stream (the unit of its readings)."""
+        return self.sigma * self._rng.standard_normal(NOISE_BLOCK)
+
     def read(self, true_value: float) -> float:
         """Measured value (same unit as ``true_value``)."""
         if self.sigma:
             if self._k >= len(self._noise):
-                self._noise = (self.sigma * self._rng.standard_normal(8192)).tolist()
+                self._noise = self.draw_block().tolist()
                 self._k = 0
             true_value += self._noise[self._k]
             self._k += 1

@@ -12,6 +12,13 @@ parameters: they emerge from this physics (chapter 4 of the reference).
 Interlocks (stroke, force, velocity) trip the test as on the real
 machine: the hydraulics go off and :class:`~vlab.core.errors.TestAborted`
 carries the reason and time.
+
+Two implementations of the sub-step give the same numbers to the last bit:
+the plain-Python reference (the channel objects, :meth:`_advance_reference`)
+and the compiled kernel of :mod:`vlab.transfer.kernel` over the packed
+channels of :mod:`vlab.transfer.packed`, which steps MuJoCo from compiled
+code (``kernels = "compiled"``, the default; the reference runs where numba
+is missing or a rig's load cell is a Python function, the column rig's).
 """
 
 from __future__ import annotations
@@ -29,10 +36,12 @@ from vlab.core.protocols import ActuatorHandle
 from vlab.core.types import InterfaceState
 from vlab.transfer.actuator import STROKE_M, ActuatorParams, HydraulicActuator
 from vlab.transfer.controller import CommandChain, ControllerParams, PIDLController, Transducer
+from vlab.transfer.kernel import COMPILED, KERNELS, S_CMD, S_FLC, S_U
 
 __all__ = ["InterlockLimits", "ServoHydraulicPlant"]
 
-Drive = Callable[[float], float]
+#: a driven actuator's command: ``t (s) -> m`` (or N), or a constant held throughout
+Drive = Callable[[float], float] | float
 
 
 @dataclass(frozen=True)
@@ -91,8 +100,8 @@ class _Channel:
 
     __slots__ = (
         "name", "qa", "da", "ci", "mlc", "wq", "wv", "hyd", "ctrl", "chain", "lvdt", "lc",
-        "dsp_adc", "dsp_force_adc", "cmd", "u", "drive", "force_mode", "dof_fric", "f_lc",
-        "lc_fn",
+        "dsp_adc", "dsp_force_adc", "cmd", "u", "drive", "hold", "force_mode", "dof_fric",
+        "f_lc", "lc_fn",
     )
 
     def __init__(self, name: str, handle: ActuatorHandle, hyd: HydraulicActuator,
@@ -111,7 +120,9 @@ class _Channel:
         self.cmd = 0.0
         self.u = 0.0
         self.f_lc = 0.0  # load-cell force at the end of the last sub-step (N)
-        self.drive = drive
+        # a constant drive is a held command, not a function called every control period
+        self.hold = float(drive) if isinstance(drive, int | float) else 0.0
+        self.drive = None if isinstance(drive, int | float) else drive
         self.force_mode = mode == "force"
 
     def reset(self) -> None:
@@ -121,7 +132,7 @@ class _Channel:
         self.chain.reset(0.0)
         for t in (self.lvdt, self.lc, self.dsp_adc, self.dsp_force_adc):
             t.reset()
-        self.cmd = 0.0
+        self.cmd = self.hold
         self.u = 0.0
 
 
@@ -144,7 +155,7 @@ class ServoHydraulicPlant:
     drives : dict, optional
         Other rig actuators driven by their own command ``t -> disp (m)``
         (the excitation actuator on the physical side, section 6.5, or the
-        opposing actuator of section 4.4.9).
+        opposing actuator of section 4.4.9), or held at a constant command.
     sub_step_s : float
         DSP sub-step t (s); a whole multiple of the physics step.
     actuator, controller : ActuatorParams, ControllerParams or dict of them
@@ -155,6 +166,9 @@ class ServoHydraulicPlant:
         interface, the rig sees the real force.
     seed : int
         Noise seed.
+    kernels : {"compiled", "reference"}
+        The sub-step's implementation (module docstring); both give the same
+        results.
 
     Notes
     -----
@@ -178,6 +192,7 @@ class ServoHydraulicPlant:
         limits: InterlockLimits | None = None,
         force_scale: float = 1.0,
         seed: int = 0,
+        kernels: str = COMPILED,
     ) -> None:
         self.rig = rig
         self.model, self.data = rig.model, rig.data
@@ -197,6 +212,7 @@ class ServoHydraulicPlant:
         self._disp = np.zeros(self._n_if)
         self._force = np.zeros(self._n_if)
         self.tripped: str | None = None
+        self._packed = self._compiled(kernels)
 
     # ------------------------------------------------------------- construction
     def _setup(self, interface: Sequence[str], drives: dict[str, Drive]) -> tuple[str, ...]:
@@ -247,6 +263,29 @@ class ServoHydraulicPlant:
         self.model.dof_frictionloss[ch.da] = ap.seal_coulomb_N
         return ch
 
+    def _compiled(self, kernels: str):
+        """The packed channels and kernel of the compiled sub-step, or None (reference)."""
+        if kernels not in KERNELS:
+            raise ScenarioError("kernels", kernels, f"choose one of {list(KERNELS)}")
+        if kernels != COMPILED or any(ch.lc_fn is not None for ch in self.channels):
+            return None
+        from vlab.transfer.kernel import compiled_sub_step
+        from vlab.transfer.packed import PackedChannels
+
+        kernel, step = compiled_sub_step()
+        if kernel is None:
+            return None
+        self._kernel, self._mj_step = kernel, step
+        d = self.data
+        self._c_args = (step, self.model._address, d._address, d.qpos, d.qvel, d.qacc, d.ctrl,
+                        self._per_sub)
+        return PackedChannels(self.channels, self._per_sub, self._phys)
+
+    @property
+    def kernels(self) -> str:
+        """The sub-step running: ``"compiled"`` or ``"reference"``."""
+        return "reference" if self._packed is None else COMPILED
+
     # ------------------------------------------------------------- protocol
     @property
     def actuator_names(self) -> tuple[str, ...]:
@@ -281,15 +320,40 @@ class ServoHydraulicPlant:
             raise ScenarioError("plant.d0", list(np.asarray(d0)), "tests start from rest (zero)")
         self.tripped = None
         self._j = 0
+        if self._packed is not None:
+            self._packed.pack()
         self._acquire()
 
     def command(self, c: np.ndarray) -> None:
         """DSP output for the next sub-step (m, or N in force control), per interface actuator."""
+        if self._packed is not None:
+            self._packed.state[: self._n_if, S_CMD] = c
+            return
         for ch, v in zip(self._iface, c, strict=True):
             ch.cmd = float(v)
 
     def advance(self) -> None:
         """One DSP sub-step: control periods, physics steps, interlocks, acquisition."""
+        pk = self._packed
+        if pk is None:
+            self._advance_reference()
+            return
+        if pk.driven:
+            pk.evaluate_drives(float(self.data.time), self.dt, self._j, self._per_sub,
+                               self._phys)
+        low = self._kernel(*self._c_args, self._j, self._phys, pk.ints, pk.const, pk.state,
+                           pk.buf, pk.wq_i, pk.wq_w, pk.wv_i, pk.wv_w, pk.noise, pk.nk,
+                           pk.drive, pk.need, pk.acq)
+        self._j += self._per_sub
+        if low:
+            pk.refill()
+        self._check_interlocks()
+        n, acq = self._n_if, pk.acq
+        self._disp[:] = acq[:n, 0]
+        self._force[:] = -self.force_scale * acq[:n, 1]
+
+    def _advance_reference(self) -> None:
+        """:meth:`advance` on the channel objects, in plain Python (the reference)."""
         d, m = self.data, self.model
         qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
         chans = self.channels
@@ -321,10 +385,11 @@ class ServoHydraulicPlant:
         lim = self.limits
         qpos, qvel = self.data.qpos, self.data.qvel
         x_lim, f_lim, v_lim = lim.stroke_m, lim.force_N, lim.velocity_m_s
-        for ch in self.channels:
+        packed = None if self._packed is None else self._packed.state[:, S_FLC]
+        for c, ch in enumerate(self.channels):
             x = float(qpos[ch.qa])
             v = float(qvel[ch.da])
-            f = self._load_cell(ch)
+            f = self._load_cell(ch) if packed is None else float(packed[c])
             ch.f_lc = f
             # one comparison each in the normal case; NaN fails every "<="
             if abs(x) <= x_lim and abs(f) <= f_lim and abs(v) <= v_lim:
@@ -348,11 +413,20 @@ class ServoHydraulicPlant:
         for ch in self.channels:
             self.data.ctrl[ch.ci] = 0.0
             ch.u = 0.0
+        if self._packed is not None:
+            self._packed.state[:, S_U] = 0.0
 
     def _acquire(self) -> None:
+        """The DSP's readings now (after a reset; :meth:`advance` acquires on its own)."""
+        pk = self._packed
         for j, ch in enumerate(self._iface):
-            self._disp[j] = ch.dsp_adc.read(float(self.data.qpos[ch.qa]))
-            self._force[j] = -self.force_scale * ch.dsp_force_adc.read(ch.f_lc)
+            x = float(self.data.qpos[ch.qa])
+            if pk is None:
+                disp, force = ch.dsp_adc.read(x), ch.dsp_force_adc.read(ch.f_lc)
+            else:
+                disp, force = pk.read_dsp(j, x, ch.f_lc)
+            self._disp[j] = disp
+            self._force[j] = -self.force_scale * force
 
     def measure(self) -> InterfaceState:
         """What the DSP acquired at the end of the last sub-step."""
@@ -379,6 +453,8 @@ class ServoHydraulicPlant:
 
     def channel_state(self, name: str) -> dict[str, float]:
         """Internals of one actuator: valve drive, spool, pressures (Pa), hydraulic force (N)."""
+        if self._packed is not None:
+            self._packed.unpack()
         for ch in self.channels:
             if ch.name == name:
                 h = ch.hyd

@@ -1,0 +1,165 @@
+"""The servo-hydraulic plant's channels as flat arrays, for the compiled sub-step.
+
+:class:`PackedChannels` copies the constants and state of the plant's
+channel objects (:class:`~vlab.transfer.actuator.HydraulicActuator`,
+:class:`~vlab.transfer.controller.PIDLController`,
+:class:`~vlab.transfer.controller.CommandChain`, the four
+:class:`~vlab.transfer.controller.Transducer` s) into the arrays
+:func:`vlab.transfer.kernel.sub_step` works on, and back
+(:meth:`PackedChannels.unpack`) whenever the objects are read.  The
+transducers' noise is drawn from each transducer's own seeded generator in
+the same 8192-value blocks as the reference, so the noise sequence is the
+same.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vlab.transfer import kernel as kn
+from vlab.transfer.controller import NOISE_BLOCK
+
+__all__ = ["PackedChannels"]
+
+# state columns of the actuator, the PIDL controller and the channel
+_HYD = [kn.S_XV, kn.S_VV, kn.S_P1, kn.S_P2]
+_PIDL = [kn.S_INT, kn.S_EPREV, kn.S_UCTRL, kn.S_URAW, kn.S_UPID, kn.S_HP, kn.S_DPPREV]
+_CHANNEL = [kn.S_Y, kn.S_CMD, kn.S_U, kn.S_FLC]
+
+
+def _lsb(full_scale: float, bits: int) -> float:
+    """One code of a ``bits`` converter over +/-``full_scale`` (as ``controller.quantise``)."""
+    return 2.0 * full_scale / (1 << bits)
+
+
+class PackedChannels:
+    """Constants and state of every channel of a plant, one row each.
+
+    Parameters
+    ----------
+    channels : sequence of servo channels
+        The plant's channels (interface first), at rest (just reset).
+    steps_per_sub_step, steps_per_period : int
+        The plant's two integer clocks (physics steps).
+    """
+
+    def __init__(self, channels, steps_per_sub_step: int,
+                 steps_per_period: int) -> None:
+        n = len(channels)
+        self.channels = list(channels)
+        self.need = steps_per_sub_step // steps_per_period + 2  # noise reads per row, a sub-step
+        self.ints = np.zeros((n, kn.N_INT), dtype=np.int64)
+        self.const = np.zeros((n, kn.N_CONST))
+        self.state = np.zeros((n, kn.N_STATE))
+        nbuf = max([len(ch.chain.buf) for ch in channels] + [1])
+        self.buf = np.zeros((n, nbuf))
+        nwq = max([len(ch.wq) for ch in channels] + [1])
+        nwv = max([len(ch.wv) for ch in channels] + [1])
+        self.wq_i, self.wq_w = np.zeros((n, nwq), dtype=np.int64), np.zeros((n, nwq))
+        self.wv_i, self.wv_w = np.zeros((n, nwv), dtype=np.int64), np.zeros((n, nwv))
+        self.noise = np.zeros((4 * n, NOISE_BLOCK + self.need))
+        self.nk = np.zeros(8 * n, dtype=np.int64)
+        n_periods = -(-steps_per_sub_step // steps_per_period) + 1
+        self.drive = np.zeros((n, n_periods))
+        self.acq = np.zeros((n, 2))
+        self.driven = [c for c, ch in enumerate(channels) if ch.drive is not None]
+        for c, ch in enumerate(channels):
+            self._constants(c, ch)
+        self.pack()
+
+    def _constants(self, c: int, ch) -> None:
+        """Row ``c`` of ``ints``, ``const`` and the load-cell weights."""
+        ctrl, chain = ch.ctrl, ch.chain
+        self.ints[c, [kn.I_QA, kn.I_DA, kn.I_CI]] = ch.qa, ch.da, ch.ci
+        self.ints[c, kn.I_FORCE_MODE] = int(ch.force_mode)
+        self.ints[c, kn.I_DRIVE] = int(ch.drive is not None)
+        self.ints[c, kn.I_NBUF] = len(chain.buf)
+        self.ints[c, kn.I_NWQ], self.ints[c, kn.I_NWV] = len(ch.wq), len(ch.wv)
+        for k, (i, w) in enumerate(ch.wq):
+            self.wq_i[c, k], self.wq_w[c, k] = i, w
+        for k, (i, w) in enumerate(ch.wv):
+            self.wv_i[c, k], self.wv_w[c, k] = i, w
+        row = self.const[c]
+        row[:18] = ch.hyd._k
+        row[[kn.C_P, kn.C_KI, kn.C_KD, kn.C_T, kn.C_ALAG, kn.C_SCALE, kn.C_KDP, kn.C_AHP]] = (
+            ctrl.P, ctrl.Ki, ctrl.Kd, ctrl.T, ctrl.a_lag, ctrl.scale, ctrl.Kdp, ctrl.a_hp)
+        row[kn.C_CHAIN_LSB], row[kn.C_CHAIN_A] = _lsb(chain.fs, chain.bits), chain.a
+        row[kn.C_MLC] = ch.mlc
+        for s, t in enumerate((ch.lvdt, ch.lc, ch.dsp_adc, ch.dsp_force_adc)):
+            row[kn.C_LSB0 + s], row[kn.C_SIGMA0 + s] = _lsb(t.fs, t.bits), t.sigma
+
+    # ---------------------------------------------------------------- state
+    def pack(self) -> None:
+        """Objects -> arrays (after a reset of the objects): state, chain rings, fresh noise."""
+        st = self.state
+        for c, ch in enumerate(self.channels):
+            h, p, chain = ch.hyd, ch.ctrl, ch.chain
+            st[c, _HYD] = h.xv, h.vv, h.p1, h.p2
+            st[c, _PIDL] = p.integral, p.e_prev, p.u, p.u_raw, p.u_pid, p.hp, p.dp_prev
+            st[c, _CHANNEL] = chain.y, ch.cmd, ch.u, ch.f_lc
+            self.buf[c, :len(chain.buf)] = chain.buf
+            self.ints[c, kn.I_CHAIN_I] = chain.i
+        rows = self.noise.shape[0]
+        self.nk[:] = 0
+        for r in range(rows):
+            if self._transducer(r).sigma:
+                self._draw(r)
+            else:  # a noise-free transducer reads none
+                self.nk[rows + r] = np.iinfo(np.int64).max
+
+    def unpack(self) -> None:
+        """Arrays -> objects, so that readouts of the channel objects see the current state."""
+        st = self.state
+        for c, ch in enumerate(self.channels):
+            h, p, chain = ch.hyd, ch.ctrl, ch.chain
+            h.xv, h.vv, h.p1, h.p2 = (float(v) for v in st[c, _HYD])
+            p.integral, p.e_prev, p.u, p.u_raw, p.u_pid, p.hp, p.dp_prev = (
+                float(v) for v in st[c, _PIDL])
+            chain.y, ch.cmd, ch.u, ch.f_lc = (float(v) for v in st[c, _CHANNEL])
+            chain.buf = [float(v) for v in self.buf[c, :len(chain.buf)]]
+            chain.i = int(self.ints[c, kn.I_CHAIN_I])
+
+    def _transducer(self, r: int):
+        ch = self.channels[r // 4]
+        return (ch.lvdt, ch.lc, ch.dsp_adc, ch.dsp_force_adc)[r % 4]
+
+    def _draw(self, r: int) -> None:
+        """Row ``r``: keep its unread values, append the transducer's next block."""
+        t = self._transducer(r)
+        rows = self.noise.shape[0]
+        k, n = self.nk[r], self.nk[rows + r]
+        left = n - k
+        self.noise[r, :left] = self.noise[r, k:n]
+        self.noise[r, left:left + NOISE_BLOCK] = t.draw_block()
+        self.nk[r], self.nk[rows + r] = 0, left + NOISE_BLOCK
+
+    def refill(self) -> None:
+        """Draw the next block of every row that has fewer than ``need`` values left."""
+        rows = self.noise.shape[0]
+        for r in range(rows):
+            if self.nk[rows + r] - self.nk[r] < self.need:
+                self._draw(r)
+
+    def read_dsp(self, c: int, disp_m: float, force_N: float) -> tuple[float, float]:
+        """The DSP's LVDT and load-cell readings of channel ``c`` now (the kernel's ``_read``)."""
+        row = self.const[c]
+        return (kn._read(4 * c + 2, disp_m, row[kn.C_LSB0 + 2], row[kn.C_SIGMA0 + 2], self.noise,
+                        self.nk),
+                kn._read(4 * c + 3, force_N, row[kn.C_LSB0 + 3], row[kn.C_SIGMA0 + 3], self.noise,
+                        self.nk))
+
+    # ---------------------------------------------------------------- drives
+    def evaluate_drives(self, t0_s: float, dt_s: float, j0: int, n_steps: int,
+                        tick: int) -> None:
+        """The driven channels' commands at the control periods of the next sub-step.
+
+        The times are MuJoCo's own clock, ``time += timestep`` per physics
+        step, so the drive sees the same time as in the reference path.
+        """
+        t, k = t0_s, 0
+        for j in range(j0, j0 + n_steps):
+            if j % tick == 0:
+                for c in self.driven:
+                    self.drive[c, k] = self.channels[c].drive(t)
+                k += 1
+            t += dt_s
