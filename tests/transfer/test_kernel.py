@@ -57,8 +57,35 @@ def test_compiled_sub_step_equals_the_reference_to_the_last_bit(name, overrides,
     # the channel objects, read back from the packed arrays, hold the same state
     for ch in ref.actuator_names:
         assert ref.channel_state(ch) == com.channel_state(ch)
-    # the LVDT's noise row was refilled: its read index went back past the start
-    assert com._packed.nk[0] < reads - 8192 + com._packed.need
+
+
+@pytest.mark.parametrize("kernels", ["reference", "compiled"])
+def test_batched_sub_steps_equal_single_ones_up_to_the_trip(kernels):
+    """``advance_many`` (10 sub-steps a call) against ``advance`` + ``measure``, through a trip."""
+    ref = _plants("test-a", "interlock.force_kN=0.3")[0]
+    (bat,) = [p for p in _plants("test-a", "interlock.force_kN=0.3") if p.kernels == kernels]
+    t = np.arange(4000) * ref.sub_step_s
+    cmds = (6e-3 * np.sin(2 * np.pi * 4.0 * t))[:, None]
+    out = np.full((10, 1, 4), np.nan)
+    single, trip_single, trip_batch, batched = [], None, None, []
+    for row in cmds:
+        ref.command(row)
+        try:
+            ref.advance()
+        except Exception as exc:
+            trip_single = (str(exc), ref.data.time)
+            break
+        y = ref.measure()
+        single.append((y.disp_m[0], y.vel_m_s[0], y.acc_m_s2[0], y.force_N[0]))
+    for k in range(0, len(cmds), 10):
+        n_done, trip = bat.advance_many(cmds[k:k + 10], out)
+        batched += [tuple(out[i, 0]) for i in range(n_done)]
+        if trip is not None:
+            trip_batch = (str(trip), bat.data.time)
+            break
+    assert trip_single is not None and "force limit" in trip_single[0]
+    assert trip_batch == trip_single
+    assert batched == single and len(single) > 100
 
 
 def test_a_second_run_after_reset_repeats_the_first():

@@ -19,7 +19,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from vlab.contracts import ContractError
-from vlab.core.protocols import ActuatorHandle, LinearModel, Plant, Rig
+from vlab.core.protocols import ActuatorHandle, BatchedPlant, LinearModel, Plant, Rig
 
 __all__ = ["check_plant", "check_rig"]
 
@@ -148,9 +148,30 @@ def check_plant(plant, *, n_interface: int | None = None, sub_step_s: float | No
     third = _run(plant, cmds, extra_measures=2)
     if not np.array_equal(first, third):
         raise _fail(who, "calling measure() more often changes the run (measure has side effects)")
+    _plant_batched(who, plant, cmds, first)
     _plant_side_effects(who, plant, n_interface)
     _plant_shapes(who, plant, n_interface, sub_step_s)
     return {"linear_model": _linear_model(who, plant)}
+
+
+def _plant_batched(who: str, plant, cmds: np.ndarray, single: np.ndarray) -> None:
+    """``advance_many`` (a :class:`BatchedPlant`): the single calls' measurements, bit for bit."""
+    if not callable(getattr(type(plant), "advance_many", None)):
+        return
+    if not isinstance(plant, BatchedPlant):
+        raise _fail(who, "has advance_many but does not satisfy the BatchedPlant protocol")
+    plant.reset(np.zeros(cmds.shape[1]))
+    out = np.full((len(cmds), cmds.shape[1], 4), np.nan)
+    half = len(cmds) // 2
+    done = [plant.advance_many(cmds[:half], out[:half]),
+            plant.advance_many(cmds[half:], out[half:])]
+    if [d[0] for d in done] != [half, len(cmds) - half] or any(d[1] for d in done):
+        raise _fail(who, f"advance_many() completed {[d[0] for d in done]} rows of "
+                    f"{[half, len(cmds) - half]} without a trip")
+    fields = np.concatenate([out[:, :, i] for i in range(4)], axis=1)
+    if not np.array_equal(fields, single[1:, 1:]):
+        k = int(np.argmax(np.any(fields != single[1:, 1:], axis=1)))
+        raise _fail(who, f"advance_many() differs from command/advance/measure at sub-step {k}")
 
 
 # --------------------------------------------------------------------------- rigs

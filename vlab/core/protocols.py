@@ -31,6 +31,7 @@ from vlab.core.types import InterfaceState
 
 __all__ = [
     "ActuatorHandle",
+    "BatchedPlant",
     "Estimator",
     "Integrator",
     "LinearModel",
@@ -145,6 +146,24 @@ class Plant(Protocol):
 
     def linear_model(self) -> LinearModel:
         """Interface command (m) -> measured displacement (m) and force (N), linearised."""
+
+
+@runtime_checkable
+class BatchedPlant(Plant, Protocol):
+    """A plant that also runs several sub-steps in one call (its compiled kernel).
+
+    ``advance_many(commands, out)`` is ``command(row)``, ``advance()``,
+    ``measure()`` for each row of ``commands`` (sub-steps x interface DOFs),
+    writing displacement, velocity, acceleration and force into
+    ``out[k, :, 0..3]``; it returns ``(rows completed, the tripped
+    TestAborted or None)`` instead of raising.  Results equal the single
+    calls' to the last bit; ``kernels`` says which path runs.
+    """
+
+    kernels: str
+
+    def advance_many(self, commands: np.ndarray, out: np.ndarray) -> tuple[int, Any]:
+        """Sub-steps with one command row each; measurements into ``out``."""
 
 
 @runtime_checkable

@@ -164,8 +164,11 @@ class HybridExecutive:
             for n in range(N):
                 self._main_step_task(st, n)
                 st.cpu_step = 0.0
-                for k in range(1, p + 1):
-                    substep(st, n, k)
+                if st.batch:
+                    self._substeps_batched(st, n)
+                else:
+                    for k in range(1, p + 1):
+                        substep(st, n, k)
                 self._end_main_step(st)
                 if progress is not None and (n + 1) * T >= next_progress:
                     progress((n + 1) * T)
@@ -225,6 +228,10 @@ class HybridExecutive:
             d_des_next=d0, d_com_next=d0, t_next=0.0,
         )
         st.main_d[0] = integ.d
+        st.batch = self._batchable(st)
+        if st.batch:
+            st.cmds, st.des, st.meas = np.zeros((p, n_if)), np.zeros((p, n_if)), np.zeros(
+                (p, n_if, 4))
         rec = st.rec
         st.r_des, st.r_com, st.r_act = rec["d_des"], rec["d_com"], rec["d_act"]
         st.r_force, st.r_delay, st.r_amp = rec["force"], rec["delay"], rec["amp"]
@@ -322,6 +329,62 @@ class HybridExecutive:
         st.r_amp[i] = st.amp
         st.i = i + 1
         self._check_substep(tk, y, c)
+
+    def _batchable(self, st: _RunState) -> bool:
+        """Whether a main step's sub-steps can run as one plant call (:meth:`_substeps_batched`).
+
+        When the plant runs its compiled kernel and nothing measured feeds the
+        commands within a main step: no sub-step feedback scheme, sub-rate
+        estimator, outer loop or measured task cost.
+        """
+        plant = self.plant
+        return (not (st.fb or st.est_sub or st.measured) and st.outer is None
+                and callable(getattr(type(plant), "advance_many", None))
+                and getattr(plant, "kernels", None) == "compiled")
+
+    def _substeps_batched(self, st: _RunState, n: int) -> None:
+        """The ``p`` sub-step tasks of main step ``n`` with one call of ``plant.advance_many``.
+
+        The same commands, records and checks as ``p`` calls of
+        :meth:`_substep_task`: within a main step the generator (Eq. 6.1-6.3)
+        and the predictor's sub-step output depend only on the main-step
+        result, not on the measurements, so all ``p`` commands are known when
+        the main step starts.  A tripped interlock or failed check ends the
+        run at the same sub-step, with the same records, as the single path.
+        """
+        p, i0, clock = st.p, st.i, st.clock
+        c1 = clock()
+        cmds, des, gen, gen_des, pred = st.cmds, st.des, st.gen, st.gen_des, st.pred
+        for k in range(1, p + 1):
+            tk = n * st.T + k * st.t
+            if k == st.latency + 1:  # the result arrives (sub-steps 1..L extrapolated)
+                gen.push(st.t_next, st.d_com_next)
+                gen_des.push(st.t_next, st.d_des_next)
+            cmds[k - 1] = pred.substep(gen.next(tk), st.delay, st.amp)
+            des[k - 1] = gen_des.next(tk)
+            st.time_s[i0 + k - 1] = tk
+        st.cpu_step += clock() - c1
+        done, trip = st.plant.advance_many(cmds, st.meas)
+        m, rows = st.meas[:done], slice(i0, i0 + done)
+        st.r_des[rows], st.r_com[rows] = des[:done], cmds[:done]
+        st.r_act[rows], st.r_force[rows] = m[:, :, 0], m[:, :, 3]
+        st.r_delay[rows], st.r_amp[rows] = st.delay, st.amp
+        d, f, c = m[:, :, 0], m[:, :, 3], cmds[:done]
+        bad = ~np.isfinite(f.sum(axis=1) + c.sum(axis=1) + d.sum(axis=1))
+        if self._check_stroke:
+            bad |= ~(np.abs(d).max(axis=1, initial=0.0) <= self._stroke_m)
+        if bad.any():
+            j = int(np.argmax(bad))
+            st.i = i0 + j + 1
+            y = InterfaceState.trusted(st.time_s[i0 + j], d[j].copy(), m[j, :, 1].copy(),
+                                       m[j, :, 2].copy(), f[j].copy())
+            self._check_substep(st.time_s[i0 + j], y, c[j])  # raises as the single path
+        st.i = i0 + done
+        if trip is not None:
+            raise trip
+        st.d_prev_sub = d[done - 2].copy() if done >= 2 else st.y_last.disp_m
+        st.y_last = st.plant.measure()
+        st.f_prev = st.y_last.force_N
 
     def _feedback_command(self, st: _RunState, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Command and ``d_des`` of sub-step ``k`` of the feedback schemes (Eq. 6.17, 6.3.5)."""
@@ -458,6 +521,10 @@ class _RunState:
     cpu_sub: float = 0.0
     cpu_step: float = 0.0
     s_prev: float = 0.0  # mean sub-step CPU time of the previous main step (s)
+    batch: bool = False  # sub-steps of a main step in one plant call (_substeps_batched)
+    cmds: np.ndarray = None  # type: ignore[assignment]  # (p, n_if) commands of a main step
+    des: np.ndarray = None  # type: ignore[assignment]  # (p, n_if) d_des of a main step
+    meas: np.ndarray = None  # type: ignore[assignment]  # (p, n_if, 4) measurements
     status: str = "completed"
     reason: str | None = None
     t_abort: float | None = None

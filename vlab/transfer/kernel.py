@@ -14,7 +14,7 @@ C entry point, with no Python round trip per physics step.  The equations
 and the order of the floating-point operations are the reference's, so the
 two paths agree to the last bit (``tests/transfer/test_kernel.py``).
 
-:func:`compiled_sub_step` gives the compiled function, or ``None`` with a
+:func:`compiled_sub_step` gives the compiled :func:`sub_steps`, or ``None`` with a
 one-line notice when numba is missing or cannot compile; the plant then
 runs the reference path.  Compilation is cached on disk (numba's
 ``cache=True``), so it is paid once per installation, not per run.
@@ -28,7 +28,8 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["COMPILED", "REFERENCE", "KERNELS", "compiled_sub_step", "mj_step_c", "sub_step"]
+__all__ = ["COMPILED", "KERNELS", "REFERENCE", "compiled_sub_step", "mj_step_c", "step_many",
+           "sub_steps"]
 
 #: the settings of the top-level ``kernels`` key
 COMPILED, REFERENCE = "compiled", "reference"
@@ -60,9 +61,17 @@ N_STATE = 15
 
 
 @_jit
-def sub_step(step, mp, dp, qpos, qvel, qacc, ctrl, n_steps, j0, tick, ints, const, state,
-             buf, wq_i, wq_w, wv_i, wv_w, noise, nk, drive, need, acq):
-    """One DSP sub-step of every channel; returns True when a noise buffer runs low.
+def sub_steps(step, mp, dp, qpos, qvel, qacc, ctrl, n_steps, j0, tick, ints, const, state,
+              buf, wq_i, wq_w, wv_i, wv_w, noise, nk, drive, commands, limits, force_scale,
+              out):
+    """DSP sub-steps of every channel, one per row of ``commands``; returns the rows completed.
+
+    Each sub-step: the interface channels hold their row of ``commands``;
+    for every physics step, an 8800 control period when one starts (command
+    chain, feedback transducer, PIDL law), the hydraulics of every channel,
+    ``mj_step``; then the interlocks (stroke, force, velocity, a NaN fails
+    them all) and the DSP's acquisition.  A tripped interlock ends the call
+    before its row is written, the state left as it tripped.
 
     Parameters
     ----------
@@ -73,61 +82,89 @@ def sub_step(step, mp, dp, qpos, qvel, qacc, ctrl, n_steps, j0, tick, ints, cons
     qpos, qvel, qacc, ctrl : ndarray
         The ``mjData`` arrays (views: the C step updates them in place).
     n_steps, j0, tick : int
-        Physics steps of the sub-step, physics steps since reset, physics
-        steps per 8800 control period (section 3.1.3).
+        Physics steps per sub-step, physics steps since reset, physics steps
+        per 8800 control period (section 3.1.3).
     ints, const, state : ndarray
-        Per channel (rows): addresses and flags, constants, state.
+        Per channel (rows, interface channels first): addresses and flags,
+        constants, state.
     buf : ndarray
         Per channel: the command chain's latency ring (``ints[:, I_NBUF]`` used).
     wq_i, wq_w, wv_i, wv_w : ndarray
         Per channel: the load cell's linear weights on ``qpos`` and ``qvel``.
     noise : ndarray
-        Row ``4 c + s``: the pre-drawn noise of transducer ``s`` of channel ``c``.
+        Row ``4 c + s``: the pre-drawn noise of transducer ``s`` of channel ``c``
+        (enough for the call: :meth:`PackedChannels.ensure`).
     nk : ndarray
         Per noise row: next index, and (``nk[r + rows]``) the valid length.
     drive : ndarray
-        Per channel: the drive commands of the control periods of this sub-step.
-    need : int
-        Noise values a row must keep for the next sub-step.
-    acq : ndarray
-        Out: the DSP's displacement and load-cell readings per channel (2 columns).
+        Per channel: the drive command of each control period of the call.
+    commands : ndarray
+        ``(sub-steps, interface channels)``: the DSP output held over each sub-step.
+    limits : ndarray
+        Stroke (m), force (N) and velocity (m/s) interlocks.
+    force_scale : float
+        Interface force multiplier.
+    out : ndarray
+        ``(sub-steps, interface channels, 4)``: measured displacement (m),
+        velocity (m/s), acceleration (m/s^2) and interface force (N).
     """
-    n_ch = ints.shape[0]
-    rows = noise.shape[0]
+    n_ch, n_if = ints.shape[0], commands.shape[1]
     period = 0
     j = j0
-    for _ in range(n_steps):
-        if j % tick == 0:  # a control period of the 8800 starts
+    for k in range(commands.shape[0]):
+        for c in range(n_if):
+            state[c, S_CMD] = commands[k, c]
+        for _ in range(n_steps):
+            if j % tick == 0:  # a control period of the 8800 starts
+                for c in range(n_ch):
+                    if ints[c, I_DRIVE] != 0:
+                        state[c, S_CMD] = drive[c, period]
+                    _control_period(c, qpos, qvel, qacc, ints, const, state, buf, wq_i, wq_w,
+                                    wv_i, wv_w, noise, nk)
+                period += 1
             for c in range(n_ch):
-                if ints[c, I_DRIVE] != 0:
-                    state[c, S_CMD] = drive[c, period]
-                ref = _chain(c, state[c, S_CMD], ints, const, state, buf)
-                if ints[c, I_FORCE_MODE] != 0:
-                    fb = _read(4 * c + 1, _load_cell(c, qpos, qvel, qacc, ints, const, wq_i,
-                                                     wq_w, wv_i, wv_w),
-                               const[c, C_LSB0 + 1], const[c, C_SIGMA0 + 1], noise, nk)
-                else:
-                    fb = _read(4 * c, qpos[ints[c, I_QA]], const[c, C_LSB0],
-                               const[c, C_SIGMA0], noise, nk)
-                state[c, S_U] = _pidl(c, ref, fb, (state[c, S_P1] - state[c, S_P2])
-                                      / const[c, 7], const, state)
-            period += 1
+                ctrl[ints[c, I_CI]] = _hydraulics(c, state[c, S_U], qpos[ints[c, I_QA]],
+                                                  qvel[ints[c, I_DA]], const, state)
+            step(mp, dp)
+            j += 1
         for c in range(n_ch):
-            ctrl[ints[c, I_CI]] = _hydraulics(c, state[c, S_U], qpos[ints[c, I_QA]],
-                                              qvel[ints[c, I_DA]], const, state)
+            x, v = qpos[ints[c, I_QA]], qvel[ints[c, I_DA]]
+            f = _load_cell(c, qpos, qvel, qacc, ints, const, wq_i, wq_w, wv_i, wv_w)
+            state[c, S_FLC] = f
+            if not (abs(x) <= limits[0] and abs(f) <= limits[1] and abs(v) <= limits[2]):
+                return k
+        for c in range(n_if):
+            da = ints[c, I_DA]
+            out[k, c, 0] = _read(4 * c + 2, qpos[ints[c, I_QA]], const[c, C_LSB0 + 2],
+                                 const[c, C_SIGMA0 + 2], noise, nk)
+            out[k, c, 1] = qvel[da]
+            out[k, c, 2] = qacc[da]
+            out[k, c, 3] = -force_scale * _read(4 * c + 3, state[c, S_FLC],
+                                                const[c, C_LSB0 + 3], const[c, C_SIGMA0 + 3],
+                                                noise, nk)
+    return commands.shape[0]
+
+
+@_jit
+def _control_period(c, qpos, qvel, qacc, ints, const, state, buf, wq_i, wq_w, wv_i, wv_w,
+                    noise, nk):
+    """One 8800 control period of channel ``c``: command chain, feedback, PIDL (section 3.1.1)."""
+    ref = _chain(c, state[c, S_CMD], ints, const, state, buf)
+    if ints[c, I_FORCE_MODE] != 0:
+        fb = _read(4 * c + 1, _load_cell(c, qpos, qvel, qacc, ints, const, wq_i, wq_w, wv_i,
+                                         wv_w), const[c, C_LSB0 + 1], const[c, C_SIGMA0 + 1],
+                   noise, nk)
+    else:
+        fb = _read(4 * c, qpos[ints[c, I_QA]], const[c, C_LSB0], const[c, C_SIGMA0], noise, nk)
+    state[c, S_U] = _pidl(c, ref, fb, (state[c, S_P1] - state[c, S_P2]) / const[c, 7], const,
+                          state)
+
+
+@_jit
+def step_many(step, mp, dp, n_steps):
+    """``n_steps`` calls of ``mj_step`` from compiled code, controls held (the physics alone)."""
+    for _ in range(n_steps):
         step(mp, dp)
-        j += 1
-    for c in range(n_ch):
-        f = _load_cell(c, qpos, qvel, qacc, ints, const, wq_i, wq_w, wv_i, wv_w)
-        state[c, S_FLC] = f
-        acq[c, 0] = _read(4 * c + 2, qpos[ints[c, I_QA]], const[c, C_LSB0 + 2],
-                          const[c, C_SIGMA0 + 2], noise, nk)
-        acq[c, 1] = _read(4 * c + 3, f, const[c, C_LSB0 + 3], const[c, C_SIGMA0 + 3], noise, nk)
-    low = False
-    for r in range(rows):
-        if nk[rows + r] - nk[r] < need:
-            low = True
-    return low
 
 
 @_jit
@@ -286,7 +323,8 @@ def _warm_up(kernel, step) -> None:
     kernel(step, m._address, d._address, d.qpos, d.qvel, d.qacc, d.ctrl, 1, 0, 1, i, f,
            np.zeros((1, N_STATE)), z.copy(), np.zeros((1, 1), dtype=np.int64), z.copy(),
            np.zeros((1, 1), dtype=np.int64), z.copy(), np.zeros((4, 1)),
-           np.zeros(8, dtype=np.int64), z.copy(), 0, np.zeros((1, 2)))
+           np.zeros(8, dtype=np.int64), z.copy(), np.zeros((1, 1)), np.ones(3), 1.0,
+           np.zeros((1, 1, 4)))
 
 
 def compiled_sub_step() -> tuple[Callable | None, Callable | None]:
@@ -300,8 +338,8 @@ def compiled_sub_step() -> tuple[Callable | None, Callable | None]:
             import numba  # noqa: F401 - only to know it is there
 
             step = mj_step_c()
-            _warm_up(sub_step, step)
-            _COMPILED.append((sub_step, step))
+            _warm_up(sub_steps, step)
+            _COMPILED.append((sub_steps, step))
         except Exception as exc:  # noqa: BLE001 - any failure means: run the reference
             why = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
             sys.stderr.write(f"vlab: compiled kernels unavailable ({type(exc).__name__}: {why}); "

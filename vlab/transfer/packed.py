@@ -47,7 +47,7 @@ class PackedChannels:
                  steps_per_period: int) -> None:
         n = len(channels)
         self.channels = list(channels)
-        self.need = steps_per_sub_step // steps_per_period + 2  # noise reads per row, a sub-step
+        self.per_sub, self.tick = int(steps_per_sub_step), int(steps_per_period)
         self.ints = np.zeros((n, kn.N_INT), dtype=np.int64)
         self.const = np.zeros((n, kn.N_CONST))
         self.state = np.zeros((n, kn.N_STATE))
@@ -57,11 +57,9 @@ class PackedChannels:
         nwv = max([len(ch.wv) for ch in channels] + [1])
         self.wq_i, self.wq_w = np.zeros((n, nwq), dtype=np.int64), np.zeros((n, nwq))
         self.wv_i, self.wv_w = np.zeros((n, nwv), dtype=np.int64), np.zeros((n, nwv))
-        self.noise = np.zeros((4 * n, NOISE_BLOCK + self.need))
+        self.noise = np.zeros((4 * n, 2 * NOISE_BLOCK))
         self.nk = np.zeros(8 * n, dtype=np.int64)
-        n_periods = -(-steps_per_sub_step // steps_per_period) + 1
-        self.drive = np.zeros((n, n_periods))
-        self.acq = np.zeros((n, 2))
+        self.drive = np.zeros((n, 1))
         self.driven = [c for c, ch in enumerate(channels) if ch.drive is not None]
         for c, ch in enumerate(channels):
             self._constants(c, ch)
@@ -133,32 +131,44 @@ class PackedChannels:
         self.noise[r, left:left + NOISE_BLOCK] = t.draw_block()
         self.nk[r], self.nk[rows + r] = 0, left + NOISE_BLOCK
 
-    def refill(self) -> None:
-        """Draw the next block of every row that has fewer than ``need`` values left."""
+    def ensure(self, n_sub: int) -> None:
+        """Enough noise in every row for ``n_sub`` sub-steps (each reads a row at most once
+        per control period and once for the DSP)."""
         rows = self.noise.shape[0]
+        reads = n_sub * (self.per_sub // self.tick + 2)
+        if (self.nk[rows:] - self.nk[:rows]).min() >= reads:
+            return
+        width = reads + NOISE_BLOCK
+        if self.noise.shape[1] < width:  # a longer batch than any before
+            grown = np.zeros((rows, width))
+            grown[:, :self.noise.shape[1]] = self.noise
+            self.noise = grown
         for r in range(rows):
-            if self.nk[rows + r] - self.nk[r] < self.need:
+            while self.nk[rows + r] - self.nk[r] < reads:
                 self._draw(r)
 
     def read_dsp(self, c: int, disp_m: float, force_N: float) -> tuple[float, float]:
         """The DSP's LVDT and load-cell readings of channel ``c`` now (the kernel's ``_read``)."""
         row = self.const[c]
         return (kn._read(4 * c + 2, disp_m, row[kn.C_LSB0 + 2], row[kn.C_SIGMA0 + 2], self.noise,
-                        self.nk),
+                         self.nk),
                 kn._read(4 * c + 3, force_N, row[kn.C_LSB0 + 3], row[kn.C_SIGMA0 + 3], self.noise,
-                        self.nk))
+                         self.nk))
 
     # ---------------------------------------------------------------- drives
-    def evaluate_drives(self, t0_s: float, dt_s: float, j0: int, n_steps: int,
-                        tick: int) -> None:
-        """The driven channels' commands at the control periods of the next sub-step.
+    def evaluate_drives(self, t0_s: float, dt_s: float, j0: int, n_sub: int) -> None:
+        """The driven channels' commands at the control periods of the next ``n_sub`` sub-steps.
 
         The times are MuJoCo's own clock, ``time += timestep`` per physics
         step, so the drive sees the same time as in the reference path.
         """
+        n_steps = n_sub * self.per_sub
+        periods = -(-n_steps // self.tick) + 1
+        if self.drive.shape[1] < periods:
+            self.drive = np.zeros((self.drive.shape[0], periods))
         t, k = t0_s, 0
         for j in range(j0, j0 + n_steps):
-            if j % tick == 0:
+            if j % self.tick == 0:
                 for c in self.driven:
                     self.drive[c, k] = self.channels[c].drive(t)
                 k += 1

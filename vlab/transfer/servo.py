@@ -36,7 +36,7 @@ from vlab.core.protocols import ActuatorHandle
 from vlab.core.types import InterfaceState
 from vlab.transfer.actuator import STROKE_M, ActuatorParams, HydraulicActuator
 from vlab.transfer.controller import CommandChain, ControllerParams, PIDLController, Transducer
-from vlab.transfer.kernel import COMPILED, KERNELS, S_CMD, S_FLC, S_U
+from vlab.transfer.kernel import COMPILED, KERNELS, S_FLC, S_U
 
 __all__ = ["InterlockLimits", "ServoHydraulicPlant"]
 
@@ -279,6 +279,10 @@ class ServoHydraulicPlant:
         d = self.data
         self._c_args = (step, self.model._address, d._address, d.qpos, d.qvel, d.qacc, d.ctrl,
                         self._per_sub)
+        lim = self.limits
+        self._limits = np.array([lim.stroke_m, lim.force_N, lim.velocity_m_s])
+        self._one = np.zeros((1, self._n_if))  # the command of the next advance()
+        self._out_one = np.zeros((1, self._n_if, 4))
         return PackedChannels(self.channels, self._per_sub, self._phys)
 
     @property
@@ -322,35 +326,86 @@ class ServoHydraulicPlant:
         self._j = 0
         if self._packed is not None:
             self._packed.pack()
+            self._one[:] = 0.0
         self._acquire()
 
     def command(self, c: np.ndarray) -> None:
         """DSP output for the next sub-step (m, or N in force control), per interface actuator."""
         if self._packed is not None:
-            self._packed.state[: self._n_if, S_CMD] = c
+            self._one[0] = c
             return
         for ch, v in zip(self._iface, c, strict=True):
             ch.cmd = float(v)
 
     def advance(self) -> None:
         """One DSP sub-step: control periods, physics steps, interlocks, acquisition."""
-        pk = self._packed
-        if pk is None:
+        if self._packed is None:
             self._advance_reference()
             return
+        if self._run_kernel(self._one, self._out_one) == 0:
+            self._check_interlocks()  # tripped: raises with the reason
+            raise RuntimeError("compiled sub-step stopped without a tripped interlock")
+        self._disp[:] = self._out_one[0, :, 0]
+        self._force[:] = self._out_one[0, :, 3]
+
+    def advance_many(self, commands: np.ndarray, out: np.ndarray
+                     ) -> tuple[int, TestAborted | None]:
+        """Sub-steps with the DSP output of each row of ``commands``, measured into ``out``.
+
+        Parameters
+        ----------
+        commands : ndarray
+            ``(n, interface actuators)``: one sub-step's command per row (m, or N).
+        out : ndarray
+            ``(>= n, interface actuators, 4)``, filled per completed sub-step with
+            the measured displacement (m), velocity (m/s), acceleration (m/s^2)
+            and interface force (N) -- what :meth:`measure` returns.
+
+        Returns
+        -------
+        n_done : int
+            Sub-steps completed (``n`` unless an interlock tripped).
+        trip : TestAborted or None
+            The interlock that tripped in sub-step ``n_done`` (not raised).
+        """
+        n = commands.shape[0]
+        if self._packed is None:
+            return self._advance_many_reference(commands, out)
+        done = self._run_kernel(commands, out)
+        if done:
+            self._disp[:] = out[done - 1, :, 0]
+            self._force[:] = out[done - 1, :, 3]
+        if done == n:
+            return n, None
+        try:
+            self._check_interlocks()
+        except TestAborted as exc:
+            return done, exc
+        raise RuntimeError("compiled sub-step stopped without a tripped interlock")
+
+    def _advance_many_reference(self, commands, out) -> tuple[int, TestAborted | None]:
+        for k, row in enumerate(commands):
+            self.command(row)
+            try:
+                self.advance()
+            except TestAborted as exc:
+                return k, exc
+            y = self.measure()
+            out[k, :, 0], out[k, :, 1], out[k, :, 2], out[k, :, 3] = (
+                y.disp_m, y.vel_m_s, y.acc_m_s2, y.force_N)
+        return commands.shape[0], None
+
+    def _run_kernel(self, commands: np.ndarray, out: np.ndarray) -> int:
+        """The compiled sub-steps of ``commands``; returns the rows completed."""
+        pk, n = self._packed, commands.shape[0]
+        pk.ensure(n)
         if pk.driven:
-            pk.evaluate_drives(float(self.data.time), self.dt, self._j, self._per_sub,
-                               self._phys)
-        low = self._kernel(*self._c_args, self._j, self._phys, pk.ints, pk.const, pk.state,
-                           pk.buf, pk.wq_i, pk.wq_w, pk.wv_i, pk.wv_w, pk.noise, pk.nk,
-                           pk.drive, pk.need, pk.acq)
-        self._j += self._per_sub
-        if low:
-            pk.refill()
-        self._check_interlocks()
-        n, acq = self._n_if, pk.acq
-        self._disp[:] = acq[:n, 0]
-        self._force[:] = -self.force_scale * acq[:n, 1]
+            pk.evaluate_drives(float(self.data.time), self.dt, self._j, n)
+        done = self._kernel(*self._c_args, self._j, self._phys, pk.ints, pk.const, pk.state,
+                            pk.buf, pk.wq_i, pk.wq_w, pk.wv_i, pk.wv_w, pk.noise, pk.nk,
+                            pk.drive, commands, self._limits, self.force_scale, out)
+        self._j += self._per_sub * (done + (done < n))
+        return done
 
     def _advance_reference(self) -> None:
         """:meth:`advance` on the channel objects, in plain Python (the reference)."""
