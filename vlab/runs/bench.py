@@ -78,6 +78,8 @@ def _instrument(exp, timer: _Timer) -> Callable[[], None]:
         if hasattr(ex.integ, name):
             setattr(ex.integ, name, timer.wrap("numerical", getattr(ex.integ, name)))
     ex.plant.advance = timer.wrap("plant", ex.plant.advance)
+    if hasattr(ex.plant, "advance_many"):  # the batched sub-steps of the compiled plant
+        ex.plant.advance_many = timer.wrap("plant", ex.plant.advance_many)
     make_generator = ex_mod.make_generator
     compensators = ex._compensators
 
@@ -217,14 +219,17 @@ def _first_step_epoch(name: str, overrides: Sequence[str]) -> float:
 
     exp = build_experiment(load_scenario(name, [*overrides, "duration_s=0.05"]))
     plant, seen = exp.executive.plant, []
-    advance = plant.advance
 
-    def first(*a):
-        if not seen:
-            seen.append(time.time())
-        return advance(*a)
+    def noting(fn):
+        def first(*a):
+            if not seen:
+                seen.append(time.time())
+            return fn(*a)
+        return first
 
-    plant.advance = first
+    for name in ("advance", "advance_many"):
+        if hasattr(plant, name):
+            setattr(plant, name, noting(getattr(plant, name)))
     exp.executive.run(exp.duration_s)
     return seen[0]
 
