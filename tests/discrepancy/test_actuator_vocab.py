@@ -24,7 +24,9 @@ from vlab.discrepancy.workflow import settings_from_scenario
 from vlab.scenarios.loader import load_scenario
 
 SCENARIO = "discrepancy-actuator"
-FAST = ["command_delay_2ms", "sensor_delay_disp_3ms", "friction_150N", "saturation_0p07"]
+# one effect of each kind in the default suite (a sensor and a transfer-system effect); the
+# rest of the matrix, including command delay and saturation, under -m slow
+FAST = ["sensor_delay_disp_3ms", "friction_150N"]
 SLOW = [n for n in ACT_MATRIX if n not in (*FAST, "none", "sensor_gain_force")]
 
 

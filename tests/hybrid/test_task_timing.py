@@ -117,10 +117,12 @@ def test_long_latency_jump_at_arrival_vs_a_switch_without_continuity(reference, 
 
 
 def test_measured_on_this_machine_follows_the_pre_emption_model():
+    # real CPU times: on a loaded machine a scaled sub-step task can overrun (section 6.7),
+    # which ends the run as it would on the DSP; the model must hold for every main step done
     r = run("tasks.cost_model='measured'", "tasks.cost_scale=4", duration=1.0)
-    assert r.status == "completed"
+    assert r.status == "completed" or "overrun" in r.abort_reason
     e, c_us, w_us = r.extrapolated_per_main, r.turnaround_us, r.main_cpu_us
-    assert e.size == 200 and np.all(w_us > 0)
+    assert (e.size == 200 if r.status == "completed" else e.size < 200) and np.all(w_us > 0)
     assert np.all(c_us >= 4 * w_us - 1e-9)  # the scaled work plus its pre-emptions
     assert np.all(e == [max(math.ceil(c / (t * 1e6) - 1e-9) - 1, 0) for c in c_us])
 

@@ -41,7 +41,8 @@ def _compare(runs, scenario):
 @pytest.fixture(scope="module")
 def mdof10_short():
     cases = [c for s in SIX for c in _cases("mdof10", _mujoco10(s))]
-    return _compare(c6.run_study("mdof10", cases=cases, duration_s=5.0), "mdof10")
+    return _compare(c6.run_study("mdof10", cases=cases, duration_s=5.0,
+                                 scheduler="synchronous"), "mdof10")
 
 
 def test_mdof10_short_all_six_stable_newmark_explicit_most_accurate(mdof10_short):
@@ -74,7 +75,8 @@ def mdof50_short():
     cases = [c for c in c6.STUDIES["mdof50"]
              if (c6._opt(c.overrides, "integrator"), c.x) in want]
     return {(r.scheme, r.main_step_ms): r for r in c6.run_study("mdof50", cases=cases,
-                                                                duration_s=4.0)}
+                                                                duration_s=4.0,
+                                                                scheduler="synchronous")}
 
 
 def test_mdof50_newmark_explicit_limit_on_the_rig(mdof50_short):
@@ -98,7 +100,8 @@ def test_dof_scaling_wiring():
     cases = _cases("dof-scaling", lambda c: c.label in (
         "newmark-explicit 2 DOF", "newmark-explicit 50 DOF", "newmark-explicit 400 DOF",
         "caam 2 DOF", "caam 15 DOF", "caam 20 DOF", "caam 400 DOF"))
-    res = {r.label: r for r in c6.run_study("dof-scaling", cases=cases, duration_s=0.2)}
+    res = {r.label: r for r in c6.run_study("dof-scaling", cases=cases, duration_s=0.2,
+                                            scheduler="synchronous")}
     for r in res.values():
         if r.n_dof not in TABLE_6_4_NDOF:
             continue

@@ -103,7 +103,7 @@ SHORT_S = 6.6  # a whole number of 10, 20 and 30 ms steps
 def short():
     """6.6 s: 40 % and 60 % at 10 ms, poly3/Laguerre at 30 ms, Newmark explicit at 30 ms."""
     return run_study(["40-10-poly3", "60-10-poly3", "40-30-poly3", "40-30-laguerre", "nm-30"],
-                     duration_s=SHORT_S)
+                     duration_s=SHORT_S, scheduler="synchronous")
 
 
 def test_storey_stiffness_from_the_40pc_loops(short):

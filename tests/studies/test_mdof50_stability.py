@@ -29,9 +29,10 @@ MASSLESS = [
 ]
 
 
-#: run length of the bounded-response checks, s (the 0-10 Hz sweep of the scenario over 20 s:
-#: 800 main steps at 25 ms; the full 40 s runs are benchmarks/chapter6.py and test_chapter6 -m slow)
-DURATION_S = 20.0
+#: run length of the bounded-response checks, s (the first 10 s of the 0-10 Hz sweep: 400 main
+#: steps at 25 ms, long enough for a growing mode to show; the full 40 s runs are
+#: benchmarks/chapter6.py and test_chapter6 -m slow)
+DURATION_S = 10.0
 
 
 def run(tmp_path, *overrides, duration=DURATION_S):
@@ -69,7 +70,8 @@ def test_newmark_explicit_diverges_at_20_and_25_ms(tmp_path, step_ms):
     assert summary["sim_duration_s"] < 5.0  # exponential growth, not a slow drift
 
 
-@pytest.mark.parametrize("scheme", ["chang", "osm", "alpha-osm"])
+@pytest.mark.parametrize("scheme", ["chang", pytest.param("osm", marks=pytest.mark.slow),
+                                    pytest.param("alpha-osm", marks=pytest.mark.slow)])
 def test_unconditionally_stable_schemes_bounded_at_25_ms_on_a_static_physical_spring(
     tmp_path, scheme, reference
 ):
@@ -79,6 +81,7 @@ def test_unconditionally_stable_schemes_bounded_at_25_ms_on_a_static_physical_sp
     assert peak < 2.0 * reference[0]["actuators"]["act1"]["peak_disp_m"]
 
 
+@pytest.mark.slow
 def test_alpha_osm_bounded_at_25_ms_with_the_physical_mass(tmp_path, reference):
     # alpha = -0.1 (the default); alpha = -1/3 is not bounded on this coupling,
     # see docs/validation.md

@@ -14,7 +14,7 @@ from vlab.studies.actuator import STUDIES, run_case, run_study, window_stats
 
 @pytest.fixture(scope="module")
 def table41():
-    return {r.label: r for r in run_study("table-4.1", quick=True)}
+    return {r.label: r for r in run_study("table-4.1", quick=True, scheduler="synchronous")}
 
 
 def test_bare_actuator_delay_and_amplitude_factor_table_4_1(table41):
@@ -33,7 +33,7 @@ def test_bare_actuator_delay_and_amplitude_factor_table_4_1(table41):
 
 
 def test_higher_proportional_gain_lowers_delay_and_spread():
-    res = run_study("p-gain", quick=True)
+    res = run_study("p-gain", quick=True, scheduler="synchronous")
     mean = [r.delay_mean_ms for r in res]
     std = [r.delay_std_ms for r in res]
     assert mean[0] > mean[1] > mean[2]
@@ -41,7 +41,7 @@ def test_higher_proportional_gain_lowers_delay_and_spread():
 
 
 def test_delay_grows_about_1_2_ms_per_kN_per_mm():
-    res = run_study("stiffness", quick=True)
+    res = run_study("stiffness", quick=True, scheduler="synchronous")
     k = np.array([r.x for r in res])
     d = np.array([r.delay_mean_ms for r in res])
     assert np.all(np.diff(d) > 0)
@@ -50,7 +50,7 @@ def test_delay_grows_about_1_2_ms_per_kN_per_mm():
 
 
 def test_delay_grows_with_mean_load():
-    res = run_study("mean-load", quick=True)
+    res = run_study("mean-load", quick=True, scheduler="synchronous")
     d = np.array([r.delay_mean_ms for r in res])
     load = np.array([r.mean_load_N for r in res])
     assert load[0] == pytest.approx(1.7e3, rel=0.1) and load[-1] == pytest.approx(7.6e3, rel=0.1)
@@ -59,6 +59,7 @@ def test_delay_grows_with_mean_load():
     assert d[-1] - d[-2] > d[1] - d[0] - 0.05         # larger effect at high loads
 
 
+@pytest.mark.slow
 def test_sdof_properties_barely_matter_table_4_3():
     cases = [c for c in STUDIES["sdof"] if c.label in
              ("104 kg, 65 N/mm", "47 kg, 24 N/mm", "bare actuator")]
@@ -77,7 +78,8 @@ def test_amplitude_factor_varies_most_at_resonance():
     assert during > 2.0 * af_std(4.0) and during > 2.0 * af_std(11.0)
 
 
+@pytest.mark.slow
 def test_active_opposition_spoils_consistency_not_the_mean():
-    still, opposed = run_study("opposition", quick=True)
+    still, opposed = run_study("opposition", quick=True, scheduler="synchronous")
     assert abs(opposed.zc_delay_mean_ms - still.zc_delay_mean_ms) < 0.6
     assert opposed.zc_delay_std_ms > 1.5 * still.zc_delay_std_ms

@@ -194,7 +194,8 @@ class Sweep:
             n = self.workers or os.cpu_count() or 1
             self._cluster = LocalCluster(n_workers=n, threads_per_worker=1,
                                          processes=_LOCAL[self.scheduler],
-                                         dashboard_address=":0", silence_logs=logging.ERROR)
+                                         dashboard_address=":0", memory_limit=0,
+                                         silence_logs=logging.ERROR)
             self.client = Client(self._cluster)
         else:
             try:
