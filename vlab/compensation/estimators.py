@@ -31,7 +31,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 from vlab.compensation import _params
 from vlab.core.errors import ScenarioError
@@ -499,6 +498,8 @@ def zero_phase_filter(x: np.ndarray, fs_hz: float, cutoff_hz: float = 5.0, poles
     (:func:`scipy.signal.sosfiltfilt`, the second-order-section form of
     ``filtfilt``): no lag at any frequency, magnitude squared.
     """
+    from scipy.signal import butter, sosfiltfilt  # on use: scipy.signal is slow to import
+
     sos = butter(poles, cutoff_hz, fs=fs_hz, output="sos")
     return sosfiltfilt(sos, np.asarray(x, float), axis=0)
 

@@ -21,7 +21,6 @@ test C of section 5.3.4 unstable.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import cont2discrete
 from scipy.special import eval_laguerre
 
 __all__ = ["LaguerreExtrapolator", "LaguerrePredictor", "laguerre_state_space"]
@@ -75,6 +74,8 @@ class LaguerreExtrapolator:
         self.order, self.alpha = int(order), float(alpha_per_s)
         A, B = laguerre_state_space(self.order, self.alpha)
         k = self.order + 1
+        from scipy.signal import cont2discrete  # on use: scipy.signal is slow to import
+
         Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, np.eye(k), np.zeros((k, 1))), self.t, "foh")
         # FOH realisation: x_{k+1} = Ad x_k + Bd u_k,  m_k = Cd x_k + Dd u_k
         self._Ad, self._Bd, self._Cd, self._Dd = Ad, Bd[:, 0], Cd, Dd[:, 0]

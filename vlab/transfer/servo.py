@@ -196,6 +196,9 @@ class ServoHydraulicPlant:
     ) -> None:
         self.rig = rig
         self.model, self.data = rig.model, rig.data
+        # nothing of the plant or its readouts reads MuJoCo's sensors: not evaluating them
+        # every physics step changes no state and saves about a tenth of mj_step
+        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         drives = dict(drives or {})
         names = self._setup(interface, drives)
         self.limits = limits or InterlockLimits()
