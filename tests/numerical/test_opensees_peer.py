@@ -5,8 +5,8 @@ Centro 1940 N-S record scaled by 0.4, 40 s at the record step of 10 ms:
 vlab's ``caam`` against OpenSees' ``Newmark 0.5 0.25`` and vlab's
 ``newmark-explicit`` against OpenSees' ``NewmarkExplicit 0.5``, same masses,
 storey stiffnesses, stiffness-proportional damping and time step.  The
-solvers live in ``benchmarks/opensees_peer.py`` (the timing table of
-``docs/peer-opensees.md``), loaded here from its path.
+solvers live in ``vlab/analysis/opensees_peer.py`` (the timing table of
+``docs/peer-opensees.md``).
 
 Compared quantities: the peak absolute roof displacement and the RMS over
 the run of *each* storey drift ``d_i - d_{i-1}`` (ground at zero); every
@@ -17,10 +17,6 @@ Needs OpenSeesPy, whose Linux wheel links Debian's ``libblas3`` and
 """
 
 from __future__ import annotations
-
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,11 +31,7 @@ except (ImportError, RuntimeError) as exc:  # RuntimeError: the wheel's libblas.
         allow_module_level=True,
     )
 
-_BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "opensees_peer.py"
-_spec = importlib.util.spec_from_file_location("opensees_peer", _BENCH)
-peer = importlib.util.module_from_spec(_spec)
-sys.modules.setdefault("opensees_peer", peer)  # dataclasses look their module up there
-_spec.loader.exec_module(peer)
+from vlab.analysis import opensees_peer as peer  # noqa: E402 - after the skip above
 
 TOL = 0.005  # 0.5 % (docs/peer-opensees.md)
 

@@ -52,6 +52,22 @@ def _positive(key: str, text: str, kind=float):
     return v
 
 
+def _peer() -> dict | None:
+    """vlab's integrator step against OpenSeesPy's on the 20-storey building (None without it)."""
+    from vlab.analysis import opensees_peer
+
+    try:
+        costs = opensees_peer.step_costs()
+    except (ImportError, RuntimeError) as exc:  # no openseespy, or its BLAS is missing
+        sys.stderr.write(f"bench: OpenSeesPy comparison skipped ({exc})\n")
+        return None
+    for name, c in costs.items():
+        print(f"numerical step, {c['n_dof']}-DOF building: vlab {name} "
+              f"{c['vlab_us_per_step']:.1f} us, OpenSeesPy {c['opensees_integrator']} "
+              f"{c['opensees_us_per_step']:.1f} us")
+    return costs
+
+
 def handle(args) -> int:
     """Run the benchmark, print the table, write ``--json``."""
     from vlab.runs import bench
@@ -81,7 +97,7 @@ def handle(args) -> int:
                                              repeat=repeat))
             sys.stderr.write(f"bench: {name} done\n")
         print(bench.format_table(rows))
-        res = {"scenarios": rows}
+        res = {"scenarios": rows, "numerical_peer": _peer()}
     res["machine"] = {"python": platform.python_version(), "platform": platform.platform(),
                       "processor": platform.processor() or platform.machine(),
                       "cores": os.cpu_count()}

@@ -14,10 +14,12 @@ record scaled by 0.4 and solved
   time step.
 
 Compared: the peak absolute roof displacement and the RMS of each storey
-drift over the run.  Run ``python benchmarks/opensees_peer.py`` for the
-markdown table of ``docs/peer-opensees.md`` (wall times: best of 3).  The
-numerical test ``tests/numerical/test_opensees_peer.py`` imports the solvers
-below.  OpenSeesPy needs Debian's ``libblas3`` and ``liblapack3``.
+drift over the run.  Run ``python -m vlab.analysis.opensees_peer`` for the
+markdown table of ``docs/peer-opensees.md`` (wall times: best of 3); ``vlab
+bench`` times one step of each side (:func:`step_costs`).  The numerical test
+``tests/numerical/test_opensees_peer.py`` uses the solvers below.  OpenSeesPy
+(imported only when :func:`opensees_run` is called) needs Debian's
+``libblas3`` and ``liblapack3``.
 """
 
 from __future__ import annotations
@@ -32,6 +34,9 @@ from vlab.hybrid.excitation import GroundMotion, load_ground_motion
 from vlab.numerical.buildings import building_20storey
 from vlab.numerical.integrators import make_integrator
 from vlab.numerical.model import StructuralModel
+
+__all__ = ["PAIRS", "ChainProperties", "chain_properties", "drifts", "metrics", "opensees_run",
+           "setup", "step_costs", "vlab_run"]
 
 RECORD = "elcentro_1940_ns_peer"
 RECORD_SCALE = 0.4
@@ -185,6 +190,27 @@ def _best_of(fn, repeats: int) -> tuple[float, np.ndarray]:
         out = fn()
         best = min(best, time.perf_counter() - t)
     return best, out
+
+
+def step_costs(duration_s: float = 10.0, repeats: int = 3) -> dict[str, dict[str, float]]:
+    """Microseconds per time step of vlab's integrator and of OpenSeesPy, same building and step.
+
+    For each pair of :data:`PAIRS`, the first ``duration_s`` of the record
+    at the 10 ms step, best of ``repeats``.  Raises ImportError/RuntimeError
+    when OpenSeesPy cannot be imported.
+    """
+    b, chain, gm, _ = setup(DT)
+    n_steps = int(round(duration_s / DT))
+    a0 = np.linalg.solve(b.full.M, b.full.ground_force(gm(0.0)))
+    out = {}
+    for name, ops_cmd in PAIRS.items():
+        tv, _ = _best_of(lambda name=name: vlab_run(name, b.full, gm, DT, n_steps), repeats)
+        to, _ = _best_of(lambda c=ops_cmd: opensees_run(c, chain, gm, DT, n_steps, a0), repeats)
+        out[name] = {"vlab_us_per_step": 1e6 * tv / n_steps,
+                     "opensees_us_per_step": 1e6 * to / n_steps,
+                     "opensees_integrator": " ".join(str(x) for x in ops_cmd),
+                     "n_dof": b.full.n_dof, "steps": n_steps}
+    return out
 
 
 def main(argv: list[str] | None = None) -> None:
