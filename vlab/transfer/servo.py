@@ -278,7 +278,7 @@ class ServoHydraulicPlant:
         kernel, step = compiled_sub_step()
         if kernel is None:
             return None
-        self._kernel, self._mj_step = kernel, step
+        self._kernel = kernel
         d = self.data
         self._c_args = (step, self.model._address, d._address, d.qpos, d.qvel, d.qacc, d.ctrl,
                         self._per_sub)
@@ -345,11 +345,9 @@ class ServoHydraulicPlant:
         if self._packed is None:
             self._advance_reference()
             return
-        if self._run_kernel(self._one, self._out_one) == 0:
-            self._check_interlocks()  # tripped: raises with the reason
-            raise RuntimeError("compiled sub-step stopped without a tripped interlock")
-        self._disp[:] = self._out_one[0, :, 0]
-        self._force[:] = self._out_one[0, :, 3]
+        _, trip = self.advance_many(self._one, self._out_one)
+        if trip is not None:
+            raise trip
 
     def advance_many(self, commands: np.ndarray, out: np.ndarray
                      ) -> tuple[int, TestAborted | None]:
