@@ -40,3 +40,9 @@ def test_bad_duration_is_bad_input(capsys):
 def test_unknown_scenario_is_bad_input_before_any_run(capsys):
     assert main(["bench", "no-such-scenario"]) == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_a_bad_value_is_caught_when_the_scenario_builds(capsys):
+    assert main(["bench", "test-a", "--set", "kernels=fast"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "kernels" in err and "fast" in err

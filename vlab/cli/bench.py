@@ -46,7 +46,8 @@ def _positive(key: str, text: str, kind=float):
     try:
         v = kind(text)
     except (TypeError, ValueError):
-        raise ScenarioError(key, text, f"expected a {kind.__name__} > 0") from None
+        what = "a whole number" if kind is int else "a number"
+        raise ScenarioError(key, text, f"expected {what} > 0") from None
     if not (math.isfinite(v) and v > 0):
         raise ScenarioError(key, text, "must be > 0")
     return v
@@ -71,6 +72,7 @@ def _peer() -> dict | None:
 def handle(args) -> int:
     """Run the benchmark, print the table, write ``--json``."""
     from vlab.runs import bench
+    from vlab.scenarios.build import build_experiment
     from vlab.scenarios.loader import load_scenario
 
     duration = _positive("--duration", args.duration)
@@ -89,8 +91,8 @@ def handle(args) -> int:
         repeat = _positive("--repeat", args.repeat, int)
         cases = ([(n, tuple(args.set)) for n in args.scenarios] if args.scenarios
                  else [(n, (*o, *args.set)) for n, o in bench.STANDARD])
-        for name, overrides in cases:  # bad input before any run
-            load_scenario(name, list(overrides))
+        for name, overrides in cases:  # bad input before any run: each scenario builds
+            build_experiment(load_scenario(name, list(overrides)))
         rows = []
         for name, overrides in cases:
             rows.append(bench.bench_scenario(name, overrides, duration_s=duration,
