@@ -41,6 +41,7 @@ from typing import Any
 from vlab.core.params import ParamInfo, param, param_info
 from vlab.core.registry import REGISTRIES, Registry
 from vlab.transfer.actuator import STROKE_M
+from vlab.transfer.layout import COMPILED, KERNELS
 from vlab.transfer.registry import PLANTS as TRANSFER_PLANTS
 
 __all__ = [
@@ -105,7 +106,7 @@ class TopLevel:
     experiment: str = param("hybrid", choices=("hybrid", "open-loop"),
                             doc="hybrid test, or commands straight to the actuators")
     seed: int = param(0, doc="measurement-noise seed")
-    kernels: str = param("compiled", choices=("compiled", "reference"),
+    kernels: str = param(COMPILED, choices=KERNELS,
                          doc="hot path: compiled kernels (numba), or the plain-Python reference "
                              "(same results)")
 

@@ -4,7 +4,7 @@
 has a plain-Python reference, the chain of objects of
 :mod:`vlab.transfer.actuator` and :mod:`vlab.transfer.controller`.  This
 module is the same sub-step written over flat arrays (layout in
-:class:`~vlab.transfer.packed.PackedChannels`) and compiled with numba:
+:mod:`vlab.transfer.layout`) and compiled with numba:
 for every physics step of the sub-step, the 8800 control period when one
 starts (command chain, feedback transducer, PIDL law with delta-P
 stabilisation), the valve, chamber and seal-friction step of each actuator
@@ -28,12 +28,50 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["COMPILED", "KERNELS", "REFERENCE", "compiled_sub_step", "mj_step_c", "step_many",
-           "sub_steps"]
+from vlab.transfer.layout import (
+    C_AHP,
+    C_ALAG,
+    C_CHAIN_A,
+    C_CHAIN_LSB,
+    C_KD,
+    C_KDP,
+    C_KI,
+    C_LSB0,
+    C_MLC,
+    C_P,
+    C_SCALE,
+    C_SIGMA0,
+    C_T,
+    I_CHAIN_I,
+    I_CI,
+    I_DA,
+    I_DRIVE,
+    I_FORCE_MODE,
+    I_NBUF,
+    I_NWQ,
+    I_NWV,
+    I_QA,
+    N_CONST,
+    N_INT,
+    N_STATE,
+    S_CMD,
+    S_DPPREV,
+    S_EPREV,
+    S_FLC,
+    S_HP,
+    S_INT,
+    S_P1,
+    S_P2,
+    S_U,
+    S_UCTRL,
+    S_UPID,
+    S_URAW,
+    S_VV,
+    S_XV,
+    S_Y,
+)
 
-#: the settings of the top-level ``kernels`` key
-COMPILED, REFERENCE = "compiled", "reference"
-KERNELS = (COMPILED, REFERENCE)
+__all__ = ["compiled_sub_step", "mj_step_c", "step_many", "sub_steps"]
 
 
 def _jit(fn):
@@ -43,21 +81,6 @@ def _jit(fn):
     except ImportError:
         return fn
     return numba.njit(cache=True, nogil=True)(fn)
-
-
-# -- columns of the packed arrays (vlab.transfer.packed writes them) ---------
-# int columns
-I_QA, I_DA, I_CI, I_FORCE_MODE, I_DRIVE, I_NBUF, I_CHAIN_I, I_NWQ, I_NWV = range(9)
-N_INT = 9
-# constant columns: the actuator's 18 (HydraulicActuator._k), then controller and chain
-C_P, C_KI, C_KD, C_T, C_ALAG, C_SCALE, C_KDP, C_AHP = range(18, 26)
-C_CHAIN_LSB, C_CHAIN_A, C_MLC = 26, 27, 28
-C_LSB0, C_SIGMA0 = 29, 33  # four transducers: 8800 LVDT, 8800 load cell, DSP LVDT, DSP load cell
-N_CONST = 37
-# state columns
-(S_XV, S_VV, S_P1, S_P2, S_INT, S_EPREV, S_UCTRL, S_URAW, S_UPID, S_HP, S_DPPREV, S_Y,
- S_CMD, S_U, S_FLC) = range(15)
-N_STATE = 15
 
 
 @_jit

@@ -17,14 +17,15 @@ from __future__ import annotations
 import numpy as np
 
 from vlab.transfer import kernel as kn
+from vlab.transfer import layout as lay
 from vlab.transfer.controller import NOISE_BLOCK
 
 __all__ = ["PackedChannels"]
 
 # state columns of the actuator, the PIDL controller and the channel
-_HYD = [kn.S_XV, kn.S_VV, kn.S_P1, kn.S_P2]
-_PIDL = [kn.S_INT, kn.S_EPREV, kn.S_UCTRL, kn.S_URAW, kn.S_UPID, kn.S_HP, kn.S_DPPREV]
-_CHANNEL = [kn.S_Y, kn.S_CMD, kn.S_U, kn.S_FLC]
+_HYD = [lay.S_XV, lay.S_VV, lay.S_P1, lay.S_P2]
+_PIDL = [lay.S_INT, lay.S_EPREV, lay.S_UCTRL, lay.S_URAW, lay.S_UPID, lay.S_HP, lay.S_DPPREV]
+_CHANNEL = [lay.S_Y, lay.S_CMD, lay.S_U, lay.S_FLC]
 
 
 def _lsb(full_scale: float, bits: int) -> float:
@@ -48,9 +49,9 @@ class PackedChannels:
         n = len(channels)
         self.channels = list(channels)
         self.per_sub, self.tick = int(steps_per_sub_step), int(steps_per_period)
-        self.ints = np.zeros((n, kn.N_INT), dtype=np.int64)
-        self.const = np.zeros((n, kn.N_CONST))
-        self.state = np.zeros((n, kn.N_STATE))
+        self.ints = np.zeros((n, lay.N_INT), dtype=np.int64)
+        self.const = np.zeros((n, lay.N_CONST))
+        self.state = np.zeros((n, lay.N_STATE))
         nbuf = max([len(ch.chain.buf) for ch in channels] + [1])
         self.buf = np.zeros((n, nbuf))
         nwq = max([len(ch.wq) for ch in channels] + [1])
@@ -68,23 +69,24 @@ class PackedChannels:
     def _constants(self, c: int, ch) -> None:
         """Row ``c`` of ``ints``, ``const`` and the load-cell weights."""
         ctrl, chain = ch.ctrl, ch.chain
-        self.ints[c, [kn.I_QA, kn.I_DA, kn.I_CI]] = ch.qa, ch.da, ch.ci
-        self.ints[c, kn.I_FORCE_MODE] = int(ch.force_mode)
-        self.ints[c, kn.I_DRIVE] = int(ch.drive is not None)
-        self.ints[c, kn.I_NBUF] = len(chain.buf)
-        self.ints[c, kn.I_NWQ], self.ints[c, kn.I_NWV] = len(ch.wq), len(ch.wv)
+        self.ints[c, [lay.I_QA, lay.I_DA, lay.I_CI]] = ch.qa, ch.da, ch.ci
+        self.ints[c, lay.I_FORCE_MODE] = int(ch.force_mode)
+        self.ints[c, lay.I_DRIVE] = int(ch.drive is not None)
+        self.ints[c, lay.I_NBUF] = len(chain.buf)
+        self.ints[c, lay.I_NWQ], self.ints[c, lay.I_NWV] = len(ch.wq), len(ch.wv)
         for k, (i, w) in enumerate(ch.wq):
             self.wq_i[c, k], self.wq_w[c, k] = i, w
         for k, (i, w) in enumerate(ch.wv):
             self.wv_i[c, k], self.wv_w[c, k] = i, w
         row = self.const[c]
         row[:18] = ch.hyd._k
-        row[[kn.C_P, kn.C_KI, kn.C_KD, kn.C_T, kn.C_ALAG, kn.C_SCALE, kn.C_KDP, kn.C_AHP]] = (
+        pidl = [lay.C_P, lay.C_KI, lay.C_KD, lay.C_T, lay.C_ALAG, lay.C_SCALE, lay.C_KDP, lay.C_AHP]
+        row[pidl] = (
             ctrl.P, ctrl.Ki, ctrl.Kd, ctrl.T, ctrl.a_lag, ctrl.scale, ctrl.Kdp, ctrl.a_hp)
-        row[kn.C_CHAIN_LSB], row[kn.C_CHAIN_A] = _lsb(chain.fs, chain.bits), chain.a
-        row[kn.C_MLC] = ch.mlc
+        row[lay.C_CHAIN_LSB], row[lay.C_CHAIN_A] = _lsb(chain.fs, chain.bits), chain.a
+        row[lay.C_MLC] = ch.mlc
         for s, t in enumerate((ch.lvdt, ch.lc, ch.dsp_adc, ch.dsp_force_adc)):
-            row[kn.C_LSB0 + s], row[kn.C_SIGMA0 + s] = _lsb(t.fs, t.bits), t.sigma
+            row[lay.C_LSB0 + s], row[lay.C_SIGMA0 + s] = _lsb(t.fs, t.bits), t.sigma
 
     # ---------------------------------------------------------------- state
     def pack(self) -> None:
@@ -96,7 +98,7 @@ class PackedChannels:
             st[c, _PIDL] = p.integral, p.e_prev, p.u, p.u_raw, p.u_pid, p.hp, p.dp_prev
             st[c, _CHANNEL] = chain.y, ch.cmd, ch.u, ch.f_lc
             self.buf[c, :len(chain.buf)] = chain.buf
-            self.ints[c, kn.I_CHAIN_I] = chain.i
+            self.ints[c, lay.I_CHAIN_I] = chain.i
         rows = self.noise.shape[0]
         self.nk[:] = 0
         for r in range(rows):
@@ -115,7 +117,7 @@ class PackedChannels:
                 float(v) for v in st[c, _PIDL])
             chain.y, ch.cmd, ch.u, ch.f_lc = (float(v) for v in st[c, _CHANNEL])
             chain.buf = [float(v) for v in self.buf[c, :len(chain.buf)]]
-            chain.i = int(self.ints[c, kn.I_CHAIN_I])
+            chain.i = int(self.ints[c, lay.I_CHAIN_I])
 
     def _transducer(self, r: int):
         ch = self.channels[r // 4]
@@ -150,9 +152,9 @@ class PackedChannels:
     def read_dsp(self, c: int, disp_m: float, force_N: float) -> tuple[float, float]:
         """The DSP's LVDT and load-cell readings of channel ``c`` now (the kernel's ``_read``)."""
         row = self.const[c]
-        return (kn._read(4 * c + 2, disp_m, row[kn.C_LSB0 + 2], row[kn.C_SIGMA0 + 2], self.noise,
+        return (kn._read(4 * c + 2, disp_m, row[lay.C_LSB0 + 2], row[lay.C_SIGMA0 + 2], self.noise,
                          self.nk),
-                kn._read(4 * c + 3, force_N, row[kn.C_LSB0 + 3], row[kn.C_SIGMA0 + 3], self.noise,
+                kn._read(4 * c + 3, force_N, row[lay.C_LSB0 + 3], row[lay.C_SIGMA0 + 3], self.noise,
                          self.nk))
 
     # ---------------------------------------------------------------- drives

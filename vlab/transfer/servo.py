@@ -36,7 +36,7 @@ from vlab.core.protocols import ActuatorHandle
 from vlab.core.types import InterfaceState
 from vlab.transfer.actuator import STROKE_M, ActuatorParams, HydraulicActuator
 from vlab.transfer.controller import CommandChain, ControllerParams, PIDLController, Transducer
-from vlab.transfer.kernel import COMPILED, KERNELS, S_FLC, S_U
+from vlab.transfer.layout import COMPILED, KERNELS, REFERENCE, S_FLC, S_U
 
 __all__ = ["InterlockLimits", "ServoHydraulicPlant"]
 
@@ -291,7 +291,7 @@ class ServoHydraulicPlant:
     @property
     def kernels(self) -> str:
         """The sub-step running: ``"compiled"`` or ``"reference"``."""
-        return "reference" if self._packed is None else COMPILED
+        return REFERENCE if self._packed is None else COMPILED
 
     # ------------------------------------------------------------- protocol
     @property
