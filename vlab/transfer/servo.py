@@ -345,7 +345,7 @@ class ServoHydraulicPlant:
         if self._packed is None:
             self._advance_reference()
             return
-        _, trip = self.advance_many(self._one, self._out_one)
+        _, trip = self._advance_packed(self._one, self._out_one)
         if trip is not None:
             raise trip
 
@@ -369,9 +369,13 @@ class ServoHydraulicPlant:
         trip : TestAborted or None
             The interlock that tripped in sub-step ``n_done`` (not raised).
         """
-        n = commands.shape[0]
         if self._packed is None:
             return self._advance_many_reference(commands, out)
+        return self._advance_packed(commands, out)
+
+    def _advance_packed(self, commands, out) -> tuple[int, TestAborted | None]:
+        """:meth:`advance_many` by the compiled kernel (also :meth:`advance`, one row)."""
+        n = commands.shape[0]
         done = self._run_kernel(commands, out)
         if done:
             self._disp[:] = out[done - 1, :, 0]
