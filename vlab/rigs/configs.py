@@ -36,6 +36,7 @@ __all__ = [
     "bearing_test",
     "discrepancy_rig",
     "with_dissipation",
+    "with_stiffness_scale",
     "DISCREPANCY_RIG",
     "CONFIGS",
     "make_rig",
@@ -323,6 +324,33 @@ def with_dissipation(config: CarriageRigConfig, *, bearing_damping_N_s_m=None,
             if springs[j] is not None:
                 springs[j] = replace(springs[j], damping_N_s_m=v)
     return replace(config, carriages=tuple(carriages), springs=tuple(springs))
+
+
+def with_stiffness_scale(config: CarriageRigConfig, scale: float) -> CarriageRigConfig:
+    """``config`` with every spring rate multiplied by ``scale`` (-).
+
+    The physical substructure's stiffness ratio: the critical value of
+    ``rig.stiffness_scale`` in a stability margin is the critical stiffness
+    ratio of the physical part (for test C of section 5.3.4, the coupling
+    stiffness from actuator to actuator, 1.02 kN/mm at 1).  Only the linear
+    rates scale; damping, hardening, free play and hysteresis are kept.
+
+    Raises
+    ------
+    ScenarioError
+        ``rig.stiffness_scale`` not a positive finite number, or a
+        configuration with no spring.
+    """
+    from dataclasses import replace
+
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) \
+            or not math.isfinite(scale) or not scale > 0:
+        raise ScenarioError("rig.stiffness_scale", scale, "must be a number > 0")
+    if not any(s is not None for s in config.springs):
+        raise ScenarioError("rig.stiffness_scale", scale, f"rig {config.name} has no spring")
+    springs = tuple(None if s is None else replace(s, stiffness_N_m=s.stiffness_N_m * scale)
+                    for s in config.springs)
+    return replace(config, springs=springs)
 
 
 #: Named configurations for the scenario layer.

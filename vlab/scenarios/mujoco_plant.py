@@ -178,6 +178,12 @@ def _rig_kwargs(sc, config: str) -> dict[str, Any]:
                                 if name not in _DISSIPATION_KEYS else
                                 f"only used with a carriage configuration {sorted(CONFIGS)}")
         kw[name] = val
+    scale = sc.get("rig.stiffness_scale")
+    if scale is not None:  # the physical stiffness ratio of a named carriage configuration
+        if config not in CONFIGS or config == "discrepancy_rig":
+            raise ScenarioError("rig.stiffness_scale", scale, "only used with a carriage "
+                                f"configuration {sorted(set(CONFIGS) - {'discrepancy_rig'})}")
+        kw["stiffness_scale"] = scale
     return kw
 
 
@@ -188,7 +194,7 @@ def _make_rig(config: str, kw: dict[str, Any]):
 
         return ColumnRig(ColumnRigConfig(timestep_s=kw["timestep_s"]))
     from vlab.rigs.carriage import CarriageRig
-    from vlab.rigs.configs import CONFIGS, with_dissipation
+    from vlab.rigs.configs import CONFIGS, with_dissipation, with_stiffness_scale
     from vlab.rigs.specimens import SPECIMENS
 
     if config in SPECIMENS:
@@ -196,7 +202,9 @@ def _make_rig(config: str, kw: dict[str, Any]):
     if config == "discrepancy_rig":
         return CarriageRig(CONFIGS[config](**kw), meshes=False)
     extra = {k: kw.pop(k) for k in _DISSIPATION_KEYS if k in kw}
-    return CarriageRig(with_dissipation(CONFIGS[config](**kw), **extra), meshes=False)
+    scale = kw.pop("stiffness_scale", None)
+    cfg = with_dissipation(CONFIGS[config](**kw), **extra)
+    return CarriageRig(cfg if scale is None else with_stiffness_scale(cfg, scale), meshes=False)
 
 
 def _interface(sc, config: str, names: list[str], n_interface: int) -> list[str]:

@@ -231,6 +231,9 @@ def _discrepancy_keys() -> dict[str, tuple[tuple[type, ...], str]]:
             ("gap_k_N_m", "gapped stop stiffness per carriage, N/m (one or 3)"),
             ("gap_side", "gapped stop side per carriage: +1, -1 or 0 (one or 3)"))}
     out.update({
+        "rig.stiffness_scale": (_NUM, "factor on every spring rate of a named carriage "
+                                      "configuration (-; 1 = as built; the physical stiffness "
+                                      "ratio)"),
         "rig.storey_stiffness_N_m": (_LIST, "column: linear storey stiffnesses, N/m "
                                             "(two; 702e3, 693e3)"),
         "rig.ei_factor": (_LIST, "column: factor on the column EI per storey (two; 1 = nominal)"),
