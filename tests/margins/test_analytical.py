@@ -79,3 +79,50 @@ def test_open_and_closed_loop_maps_agree():
                        amplitude=1.0)
     ol, cl = loop.open, loop.closed
     assert np.max(np.abs(ol.A + ol.B @ ol.C - cl.A)) < 1e-9 * np.max(np.abs(cl.A))
+
+
+def test_no_edge_reports_the_dominant_mode_and_flags_one_outside_the_identified_band():
+    from vlab.margins.analytical import _out_of_band, bisect_edge
+    from vlab.margins.loop import Mode
+
+    def rho(x):  # unstable everywhere, at 443 Hz
+        return Mode(rho=1.15 + 0.01 * x, frequency_hz=443.0, growth_per_s=140.0)
+
+    edge = bisect_edge(rho, 1.0, 2.0, 0.05)
+    assert edge.critical is None and edge.frequency_hz == 443.0
+    assert edge.rho_lo == pytest.approx(1.16) and edge.rho_hi == pytest.approx(1.17)
+    flagged = _out_of_band(edge, [0.5, 12.0])
+    assert "unstable at every point" in flagged.reason and "443 Hz" in flagged.reason
+    assert "0.5-12 Hz" in flagged.reason
+    assert _out_of_band(edge, []) == edge  # an ideal plant: no identified band
+    inside = bisect_edge(lambda x: Mode(rho=x, frequency_hz=8.0, growth_per_s=0.0), 0.5, 1.5, 0.01)
+    assert inside.critical == pytest.approx(1.0, abs=0.01)
+    assert _out_of_band(inside, [0.5, 12.0]) == inside  # 8 Hz lies inside the band
+
+
+@pytest.mark.slow
+def test_test_c_is_identified_at_small_signal_and_its_linear_loop_flagged():
+    """Test C (section 5.3.4): the 3 mm identification sweep trips the rig (the held
+    actuator and the carriage form a lightly damped in-phase mode), so the loop is
+    identified at 0.1 mm.  Poly3 extrapolating 9 main steps (Eq. 5.1) excites the main
+    step's Nyquist band, which a pure delay passes and the actuator filters: the linear
+    loop is unstable at a mode far above the identified band, and the edge says so."""
+    loop = linear_loop("test-c")
+    assert loop.notes["small_signal"]["amplitude_m"] == pytest.approx(1e-4)
+    assert "force limit" in loop.notes["small_signal"]["why"]
+    delays = loop.notes["identified"]["delay_s"]
+    assert all(5.5e-3 < d < 8.0e-3 for d in delays)  # small signal: shorter than 9 ms
+    mode = loop.mode()
+    assert mode.rho > 1.0 and mode.frequency_hz > 200.0
+    edge = analytical_edge("test-c", "rig.stiffness_scale", 1.0, 2.0, scan=1, tol=0.5)
+    assert edge.critical is None and "far above the band" in edge.reason
+
+
+def test_a_key_the_scenario_leaves_unset_is_bisected_without_an_own_value():
+    """``rig.stiffness_scale`` is unset in delay-estimate: the scan runs from the low end.
+    With the compensated delay equal to the actual one (4.7 ms, section 4.2) a stiffer
+    or softer specimen spring stays stable."""
+    edge = analytical_edge("delay-estimate", "rig.stiffness_scale", 0.5, 2.0, scan=1, tol=0.5,
+                           delay_s=4.7e-3, amplitude=1.0)
+    assert edge.critical is None and edge.reason == "stable at every point of the range"
+    assert edge.rho_lo < 1.0 and edge.rho_hi < 1.0

@@ -46,7 +46,8 @@ class AnalyticalEdge:
     stable_side : str or None
         ``"below"`` or ``"above"``: the side of ``critical`` that is stable.
     frequency_hz : float or None
-        Frequency of the mode that goes unstable at the edge.
+        Frequency of the mode that goes unstable at the edge (with no edge
+        and unstable everywhere: of the dominant mode at the low end).
     rho_lo, rho_hi : float or None
         Spectral radius at the two ends of the range.
     reason : str or None
@@ -89,8 +90,10 @@ def bisect_edge(rho: Callable[[float], Mode], lo: float, hi: float, tol: float,
     base = dict(rho_lo=modes[0].rho, rho_hi=modes[-1].rho)
     flips = [k for k in range(len(xs) - 1) if (modes[k].rho > 1.0) != (modes[k + 1].rho > 1.0)]
     if not flips:
-        state = "unstable" if modes[0].rho > 1.0 else "stable"
-        return AnalyticalEdge(None, reason=f"{state} at every point of the range", **base)
+        if modes[0].rho > 1.0:
+            return AnalyticalEdge(None, frequency_hz=modes[0].frequency_hz,
+                                  reason="unstable at every point of the range", **base)
+        return AnalyticalEdge(None, reason="stable at every point of the range", **base)
     ref = xs[0] if near is None else near
     k = min(flips, key=lambda f: abs(0.5 * (xs[f] + xs[f + 1]) - ref))
     a, b, ma, mb = xs[k], xs[k + 1], modes[k], modes[k + 1]
@@ -145,23 +148,55 @@ def analytical_edge(scenario: str, key: str, lo: float, hi: float, *,
     tol = (hi - lo) * 2e-3 if tol is None else float(tol)
     base = list(overrides)
     try:
-        loop_kw = _frozen_transfer(scenario, base, key, loop_kw)
+        band: list[float] = []  # the identified band (Hz) of a MuJoCo plant's transfer model
+        loop_kw = _frozen_transfer(scenario, base, key, loop_kw, band)
 
         def rho(x: float) -> Mode:
-            return linear_loop(scenario, [*base, mk.override(x)], **loop_kw).mode()
+            loop = linear_loop(scenario, [*base, mk.override(x)], **loop_kw)
+            band[:] = loop.notes.get("identified", {}).get("band_hz") or band
+            return loop.mode()
 
-        near = None if mk.ratio else float(mk.base)
-        return bisect_edge(rho, lo, hi, tol, mk.snap, scan=scan,
+        near = None if mk.ratio or mk.base is None else float(mk.base)  # unset: no own value
+        edge = bisect_edge(rho, lo, hi, tol, mk.snap, scan=scan,
                            near=near if lo <= (near or lo) <= hi else None)
+        return _out_of_band(edge, band)
     except NotImplementedError as exc:
         return AnalyticalEdge(None, reason=f"no linear model: {exc}")
+
+
+#: a mode this many times above the identified band's top is outside the transfer model
+OUT_OF_BAND_FACTOR = 3.0
+
+
+def _out_of_band(edge: AnalyticalEdge, band_hz: list[float]) -> AnalyticalEdge:
+    """``edge`` with a warning when its unstable mode lies far above the identified band.
+
+    The identified transfer model (pure delay and amplitude factor, or the
+    rational fit) holds over the band it was fitted on.  A pure delay passes
+    every frequency at full gain, where the actuator and its valve filter
+    the high ones, so a mode well above the band (a high-order predictor
+    extrapolating many main steps, Eq. 5.1, excites the main-step Nyquist
+    frequency) is the model's, not the rig's.
+    """
+    f = edge.frequency_hz
+    if not band_hz or f is None or f <= OUT_OF_BAND_FACTOR * float(band_hz[1]):
+        return edge
+    why = (f"the unstable mode ({f:.0f} Hz) lies far above the band the transfer system was "
+           f"identified over ({band_hz[0]:g}-{band_hz[1]:g} Hz): the prediction does not hold "
+           "there (a pure delay passes it at full gain; the actuator filters it)")
+    return AnalyticalEdge(edge.critical, edge.stable_side, edge.frequency_hz, edge.rho_lo,
+                          edge.rho_hi, f"{edge.reason}; {why}" if edge.reason else why)
 
 
 _PLANT_PREFIXES = ("rig.", "actuator.", "controller.", "plant")
 
 
-def _frozen_transfer(scenario: str, overrides: list[str], key: str, loop_kw: dict) -> dict:
-    """Identify a MuJoCo plant's transfer system once, unless the swept key changes it."""
+def _frozen_transfer(scenario: str, overrides: list[str], key: str, loop_kw: dict,
+                     band: list | None = None) -> dict:
+    """Identify a MuJoCo plant's transfer system once, unless the swept key changes it.
+
+    ``band`` (a list) receives the identified band (Hz).
+    """
     if loop_kw.get("transfer", "delay") not in ("delay", "identified"):
         return loop_kw
     if key.startswith(_PLANT_PREFIXES):
@@ -172,6 +207,8 @@ def _frozen_transfer(scenario: str, overrides: list[str], key: str, loop_kw: dic
     if loop_kw.get("transfer", "delay") == "identified":
         return {**loop_kw, "transfer": probe.transfer}
     fit = probe.notes.get("identified", {})
+    if band is not None:
+        band[:] = fit.get("band_hz") or []
     delay, amp = loop_kw.get("delay_s"), loop_kw.get("amplitude")
     if delay is None:
         delay = np.asarray(fit.get("delay_s"), float)

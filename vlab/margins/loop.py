@@ -135,6 +135,39 @@ class LinearLoop:
                     growth_per_s=math.log(r) / T if r > 0 else -math.inf)
 
 
+#: Small-signal identification (m, Hz): amplitude and band of the retry when the sweep at
+#: the test's own amplitude trips the rig's interlocks
+SMALL_SIGNAL_M, SMALL_SIGNAL_BAND_HZ = 1.0e-4, (0.5, 12.0)
+
+
+def _identify(scenario: str, overrides: list[str], notes: dict):
+    """The identified transfer system; at small signal if the test's amplitude trips the rig.
+
+    A lab identifies its actuators at small amplitude when the test's own
+    amplitude is unsafe.  Test C of section 5.3.4 needs it: held against the
+    1.02 kN/mm coupling, the second actuator's loop and the carriage form a
+    lightly damped in-phase mode near 25 Hz that a 3 mm sweep to 20 Hz
+    drives into the force interlock.  The small-signal fit sees less seal
+    and bearing friction than the test (its delay is shorter), which the
+    notes record.
+    """
+    from vlab.margins.identify import identify_transfer
+
+    try:
+        return identify_transfer(scenario, overrides)
+    except ScenarioError as exc:  # the sweep tripped an interlock of the rig
+        first = str(exc)
+    try:
+        fit = identify_transfer(scenario, overrides, amplitude_m=SMALL_SIGNAL_M,
+                                band_hz=SMALL_SIGNAL_BAND_HZ)
+    except ScenarioError as exc:
+        raise NotImplementedError(f"the transfer system could not be identified ({first}; "
+                                  f"at small signal: {exc}); give delay_s and amplitude") from exc
+    notes["small_signal"] = {"amplitude_m": SMALL_SIGNAL_M, "band_hz": list(SMALL_SIGNAL_BAND_HZ),
+                             "why": first}
+    return fit
+
+
 def linear_loop(scenario: str, overrides: Sequence[str] = (), *,
                 transfer: str | LinearModel = "delay", delay_s: float | None = None,
                 amplitude: float | None = None) -> LinearLoop:
@@ -173,13 +206,8 @@ def linear_loop(scenario: str, overrides: Sequence[str] = (), *,
         tr = transfer
     elif transfer == "identified" or (transfer == "delay" and exp.plant_name == "mujoco"
                                       and (delay_s is None or amplitude is None)):
-        from vlab.margins.identify import identify_transfer
 
-        try:
-            fit = identify_transfer(scenario, ov)
-        except ScenarioError as exc:  # e.g. the sweep trips an interlock of the rig
-            raise NotImplementedError(f"the transfer system could not be identified ({exc}); "
-                                      "give delay_s and amplitude") from exc
+        fit = _identify(scenario, ov, notes)
         pairs = np.array([c.delay_amplitude() for c in fit.channels])  # option (a), per channel
         notes["identified"] = {**fit.to_dict(), "delay_s": pairs[:, 0].tolist(),
                                "amplitude": pairs[:, 1].tolist()}
