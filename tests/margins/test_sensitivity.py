@@ -116,13 +116,16 @@ def test_rig_dissipation_keys_reach_a_named_configuration():
 def test_delay_estimate_edge_lies_near_the_reference():
     """Section 4.2: 3.0 ms goes unstable at the second mode; vlab's edge is 3.15 ms
     (docs/actuator-calibration.md), so 3.0 ms aborts and 3.3 ms completes (two 40 s runs)."""
-    import sys
-    from pathlib import Path
+    from vlab.analysis.metrics import rms_crit
+    from vlab.scenarios.build import build_experiment
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-    from delay_estimate_margin import run_once
+    def run(delay_ms):
+        sc = load_scenario("delay-estimate", [f"compensation.delay_ms={delay_ms}"])
+        exp = build_experiment(sc)
+        return exp.executive.run(exp.duration_s)
 
-    short, fine = run_once(3.0), run_once(3.3)
-    assert not short["completed"] and "velocity" in short["abort_reason"]
-    assert short["abort_time_s"] > 28.0  # past the first mode: the second mode runs away
-    assert fine["completed"] and fine["rms_crit_pct"] < 8.0
+    short, fine = run(3.0), run(3.3)
+    assert short.status == "aborted" and "velocity" in short.abort_reason
+    assert short.abort_time_s > 28.0  # past the first mode: the second mode runs away
+    assert fine.status == "completed"
+    assert rms_crit(fine.d_act[:, 0], fine.d_des[:, 0]) < 8.0
