@@ -13,6 +13,7 @@ import pytest
 
 from vlab.contracts import ContractError
 from vlab.contracts.physical import check_plant, check_rig
+from vlab.numerical.benchmark_problem import nominal_params
 from vlab.rigs import RIGS
 from vlab.transfer import PLANTS, NoPlant, physical_chain
 from vlab.transfer.controller import Transducer
@@ -26,6 +27,7 @@ PLANT_CASES = {
                                          sub_step_s=SUB_S, force_scale=4.0),
     "ideal": lambda: PLANTS.make("ideal", physical_chain([151.0], [317e3, 290e3], 10.0), SUB_S),
     "none": lambda: PLANTS.make("none", 2, SUB_S),
+    "benchmark": lambda: PLANTS.make("benchmark", nominal_params(), 1.0 / 4096.0),
 }
 
 #: the column's beams follow the prescribed set point through a 2e8 N/m servo

@@ -22,6 +22,7 @@ MODEL_CASES = {
     "matrices": ({"masses_kg": [1.0, 2.0], "stiffness_N_m": [[2e3, -1e3], [-1e3, 1e3]]},
                  "ideal", (2, 1)),
     "building-20storey": ({}, "mujoco", (20, 2)),  # section 7.2.1: floors 1 and 2 on the rig
+    "rths-benchmark": ({"case": 3}, "benchmark", (3, 1)),  # Silva et al. 2020: floor 1 tested
 }
 EXCITATION_CASES = {
     "none": {},

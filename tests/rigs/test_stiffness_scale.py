@@ -21,7 +21,8 @@ def test_scale_multiplies_every_spring_and_the_interface_stiffness():
     (in series through the carriage, -k1 k2 / (k1 + k2) off the diagonal, statically)."""
     cfg = with_stiffness_scale(configs.test_c(), 1.5)
     assert [s.stiffness_N_m for s in cfg.springs] == pytest.approx([3.0e6, 3.15e6])
-    assert [s.damping_N_s_m for s in cfg.springs] == [s.damping_N_s_m for s in configs.test_c().springs]
+    built = configs.test_c().springs
+    assert [s.damping_N_s_m for s in cfg.springs] == [s.damping_N_s_m for s in built]
     K1, K15 = _interface_K([]), _interface_K(["rig.stiffness_scale=1.5"])
     assert np.diag(K1) == pytest.approx([2.0e6, 2.1e6])
     assert K15 == pytest.approx(1.5 * K1)

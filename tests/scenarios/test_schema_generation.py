@@ -85,7 +85,8 @@ def test_model_parameter_errors_name_the_toml_key(tmp_path):
 
 
 def test_selector_choices_come_from_the_registries():
-    assert MODELS.names() == ["emulated-mdof", "chain", "matrices", "building-20storey"]
+    assert MODELS.names() == ["emulated-mdof", "chain", "matrices", "building-20storey",
+                              "rths-benchmark"]
     for name in MODELS.names():
         assert name in SCHEMA["numerical.model"][1]
     for name in EXCITATIONS.names():

@@ -76,7 +76,12 @@ class Experiment:
         """Scenario-specific summary entries (peak numerical response)."""
         disp = result.main_disp_m
         peak = float(np.max(np.abs(disp))) if disp.size and np.all(np.isfinite(disp)) else None
-        return {"numerical": {"n_dof": len(self.dof_names), "peak_disp_m": peak}, **self.notes}
+        extra = {"numerical": {"n_dof": len(self.dof_names), "peak_disp_m": peak}, **self.notes}
+        if self.plant_name == "benchmark":  # J1-J9, nominal and perturbed (Silva et al. 2020)
+            from vlab.scenarios.benchmark_eval import benchmark_summary
+
+            extra["benchmark"] = benchmark_summary(self.scenario, result, build=build_experiment)
+        return extra
 
 
 @dataclass
@@ -250,8 +255,8 @@ def _excitation(sc: Scenario, model: StructuralModel, plant_name: str,
 def _build_plant(name: str, sc: Scenario, clocks: Clocks, model: StructuralModel,
                  emulated: Any, drive: _Drive) -> _PlantBuild:
     """The plant called ``name`` (the one dispatch on ``plant``)."""
-    return {"mujoco": _mujoco_plant, "ideal": _ideal_plant, "none": _no_plant}[name](
-        sc, clocks, model, emulated, drive)
+    return {"mujoco": _mujoco_plant, "ideal": _ideal_plant, "none": _no_plant,
+            "benchmark": _benchmark_plant}[name](sc, clocks, model, emulated, drive)
 
 
 def _mujoco_plant(sc, clocks, model, emulated, drive) -> _PlantBuild:
@@ -274,6 +279,25 @@ def _ideal_plant(sc, clocks, model, emulated, drive) -> _PlantBuild:
     # the direct interface spring governs the high-frequency coupling seen by the scheme
     K = physical.force_scale * physical.K[: physical.n_u, : physical.n_u]
     return _PlantBuild(plant, K, physical.interface_damping())
+
+
+def _benchmark_plant(sc, clocks, model, emulated, drive) -> _PlantBuild:
+    """The RTHS benchmark's plant with the same draw as the numerical model's specimen."""
+    from vlab.numerical.benchmark_problem import plant_draw
+    from vlab.transfer.benchmark import BenchmarkPlant
+
+    if sc.get("numerical.model") != "rths-benchmark":
+        raise ScenarioError("plant", "benchmark", 'needs numerical.model = "rths-benchmark"')
+    if drive.physical_motion is not None:
+        raise ScenarioError("excitation.applied_to", "physical",
+                            "the benchmark's specimen has no excitation actuator")
+    with renamed({"plant_draw": "numerical.plant_draw"}):
+        params = plant_draw(int(sc.get("numerical.plant_draw")))
+    plant = BenchmarkPlant(params, clocks.sub_step_s, seed=int(sc.get("seed")),
+                           noise=bool(sc.get("benchmark.noise")))
+    K = np.array([[params.k_e_N_m]])
+    C = np.array([[params.c_e_N_s_m]])
+    return _PlantBuild(plant, K, C)
 
 
 def _no_plant(sc, clocks, model, emulated, drive) -> _PlantBuild:

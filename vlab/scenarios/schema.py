@@ -68,6 +68,7 @@ __all__ = [
 _COMPONENT_MODULES = (
     "vlab.numerical.builders",
     "vlab.numerical.buildings",
+    "vlab.numerical.benchmark_problem",
     "vlab.numerical.integrators",
     "vlab.hybrid.excitation",
     "vlab.hybrid.generator",

@@ -5,7 +5,9 @@
 * ``ideal`` -- :class:`~vlab.transfer.plants.IdealPlant`, perfect actuators
   on a linear numerical physical substructure (no transfer-system dynamics);
 * ``none`` -- :class:`~vlab.transfer.plants.NoPlant`, a purely numerical
-  test (zero interface force).
+  test (zero interface force);
+* ``benchmark`` -- :class:`~vlab.transfer.benchmark.BenchmarkPlant`, the RTHS
+  benchmark's published linear transfer system and specimen (Silva et al. 2020).
 
 The ``mujoco`` factory imports MuJoCo only when called, so the registry is
 cheap to import.
@@ -22,7 +24,8 @@ from vlab.transfer.actuator import STROKE_M, ActuatorParams
 from vlab.transfer.controller import ControllerParams
 from vlab.transfer.plants import IdealPlant, NoPlant
 
-__all__ = ["MUJOCO_PLANT_TABLES", "PLANTS", "InterlockParams", "MujocoRigParams"]
+__all__ = ["MUJOCO_PLANT_TABLES", "PLANTS", "BenchmarkPlantParams", "InterlockParams",
+           "MujocoRigParams"]
 
 PLANTS = Registry("plant", key="plant", protocol=Plant)
 
@@ -78,3 +81,23 @@ PLANTS.register("mujoco", _servo_hydraulic, params=MUJOCO_PLANT_TABLES,
 PLANTS.register("ideal", IdealPlant,
                 doc="perfect actuators on a linear numerical physical substructure")
 PLANTS.register("none", NoPlant, doc="no physical substructure: a purely numerical test")
+
+
+@dataclass(frozen=True)
+class BenchmarkPlantParams:
+    """``benchmark.*``: the RTHS benchmark's plant and its evaluation (Silva et al. 2020)."""
+
+    noise: bool = param(True, doc="the benchmark's sensor noise (16 um and 2.2 N rms at 4096 Hz)")
+    perturbed_plants: int = param(20, lo=0, doc="perturbed plants of the J1-J9 robustness set "
+                                                "(seeded draws; 0: the nominal plant only)")
+
+
+def _benchmark(*args, **kwargs):
+    """The RTHS benchmark's transfer system and specimen: ``BenchmarkPlant(...)``."""
+    from vlab.transfer.benchmark import BenchmarkPlant
+
+    return BenchmarkPlant(*args, **kwargs)
+
+
+PLANTS.register("benchmark", _benchmark, params={"benchmark.": BenchmarkPlantParams},
+                doc="the RTHS benchmark's linear transfer system and specimen (Silva et al. 2020)")
