@@ -140,12 +140,33 @@ def test_preliminary_full_sweep_poly3_at_5_3_ms_tracks_the_desired_output():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("estimator", ["modified-darby", "darby", "zero-crossing"])
-def test_adaptive_estimators_beat_the_constant_estimate_in_test_b(estimator):
-    """With test B's gains (a fifth of test A's, below the gap harmonics) and one
-    amplitude factor per side of the compression-only gapped spring (scenario file)."""
+def test_adaptive_estimators_in_test_b_track_the_second_resonance_into_the_interlock(estimator):
+    """With test B's gains (a fifth of test A's, below the gap harmonics) and one amplitude
+    factor per side of the compression-only gapped spring (scenario file).  Since the
+    mass-scaled bearings (docs/actuator-calibration.md) the second resonance's *desired*
+    motion is faster than the 1.67 m/s velocity interlock: the adaptive schemes follow it
+    and trip at 25 s, while the constant 5 ms estimate lags it and stays just below."""
     const = _run("test-b")
     res = _run("test-b", f"compensation.estimator={estimator}")
-    assert res.status == "completed" and _rms(res) < 0.95 * _rms(const)
+    assert const.status == "completed"
+    assert res.status == "aborted" and "velocity" in res.abort_reason
+    assert 24.5 < res.abort_time_s < 25.5
+    t, d_des = res.time_s, res.d_des[:, 0]
+    assert np.max(np.abs(np.gradient(d_des, t))) > 1.67  # the demand itself, not a divergence
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("estimator,ratio", [("darby", 0.95), ("zero-crossing", 0.95),
+                                             ("modified-darby", 1.05)])
+def test_adaptive_estimators_against_the_constant_estimate_in_test_b(estimator, ratio):
+    """The same runs with the velocity interlock at 2 m/s: Darby and zero-crossing beat the
+    constant 5 ms by more than 5 % (1.44 and 1.53 % against 1.81 %); modified Darby, which
+    beat it before the bearing recalibration, is now level with it (1.82 %)."""
+    const = _run("test-b", "interlock.velocity_m_s=2.0")
+    res = _run("test-b", f"compensation.estimator={estimator}", "interlock.velocity_m_s=2.0")
+    assert res.status == "completed" and _rms(res) < ratio * _rms(const)
+    if estimator == "modified-darby":
+        assert _rms(res) > 0.95 * _rms(const)
 
 
 @pytest.mark.slow
