@@ -23,6 +23,9 @@ LEGACY_ALGORITHM_KEYS = {
     "mcsmd": {"mcsmd_alpha", "mcsmd_beta_ratio", "mcsmd_order", "mcsmd_actuator_ms",
               "mcsmd_reference_ms", "mcsmd_zeta", "mcsmd_lead_ms", "mcsmd_gain_limit",
               "mcsmd_unit_mm"},
+    "ats": {"ats_window_s", "ats_filter_hz", "ats_update_every", "ats_start_s", "ats_a1_max_s",
+            "ats_a2_max_s2"},
+    "ff-pi": {"ff_lowpass_hz", "ff_kp", "ff_ki", "ff_integral_limit_mm"},
 }
 
 

@@ -71,3 +71,15 @@ def test_short_run_scores_the_compensated_test_and_the_uncompensated_one_lags():
     r0 = none.executive.run(none.duration_s)
     j0 = run_criteria(none.scenario, r0)
     assert j0 is None or (j0["J1"] >= 11.9 and j0["J2"] > 3 * j["J2"])
+
+
+def test_report_carries_the_j_table(tmp_path):
+    from vlab.viz.report import write_report
+
+    nominal = {f"J{i}": float(i) for i in range(1, 10)}
+    summary = {"scenario": "rths-benchmark", "status": "completed",
+               "benchmark": {"case": 1, "nominal": nominal, "mean": nominal, "worst": None,
+                             "perturbed_plants": 2, "aborted": [{"plant_draw": 2}]}}
+    text = write_report(tmp_path / "report.html", summary, {}, ["act1"]).read_text()
+    assert "Silva, Gomez, Dyke" in text and "<td>J2 (%)</td><td>2.00</td>" in text
+    assert "1 aborted, so no worst case" in text and "benchmark.nominal" not in text

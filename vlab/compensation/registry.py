@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from vlab.compensation import _params
+from vlab.compensation import ats as _ats  # noqa: F401 -- registers ats
 from vlab.compensation import feedforward as _feedforward  # noqa: F401 -- registers ff-pi
 from vlab.compensation.estimators import (
     ConstantEstimator,

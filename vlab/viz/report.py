@@ -82,6 +82,35 @@ def _section(title: str, figs) -> str:
     return f"<h2>{html.escape(title)}</h2>\n{_figures_html(figs)}" if figs else ""
 
 
+#: the RTHS benchmark's criteria (Silva et al. 2020), unit and one-line meaning
+_J_MEANING = {
+    "J1": ("ms", "tracking delay: lag of best correlation, measured against target"),
+    "J2": ("%", "normalised RMS tracking error"), "J3": ("%", "normalised peak tracking error"),
+    "J4": ("%", "floor 1 against the reference structure, RMS"),
+    "J5": ("%", "floor 1 against the reference structure, peak"),
+    "J6": ("%", "floor 2, RMS"), "J7": ("%", "floor 3, RMS"),
+    "J8": ("%", "floor 2, peak"), "J9": ("%", "floor 3, peak"),
+}
+
+
+def _benchmark_table(b: dict[str, Any]) -> str:
+    """The J1-J9 table of an RTHS benchmark run (nominal, mean and worst of the perturbed)."""
+    cols = [("nominal", b.get("nominal")), ("mean", b.get("mean")), ("worst", b.get("worst"))]
+    head = "".join(f"<th>{c} plant</th>" for c, _ in cols)
+    rows = ""
+    for j, (unit, meaning) in _J_MEANING.items():
+        cells = "".join("<td>-</td>" if not v else
+                        f"<td>{v[j]:.{1 if j == 'J1' else 2}f}</td>" for _, v in cols)
+        rows += f"<tr><td>{j} ({unit})</td>{cells}<td>{html.escape(meaning)}</td></tr>"
+    n, ab = b.get("perturbed_plants", 0), b.get("aborted") or []
+    note = (f"{n} perturbed plants drawn from the published uncertainty (seeded)"
+            + (f"; {len(ab)} aborted, so no worst case" if ab else "") + ".")
+    return ("<h2>RTHS benchmark criteria (Silva, Gomez, Dyke et al., Mechanical Systems and "
+            "Signal Processing 142, 2020)</h2>\n"
+            f"<table><tr><th>criterion</th>{head}<th>meaning</th></tr>{rows}</table>\n"
+            f"<p>Building case {b.get('case')}. {html.escape(note)}</p>\n")
+
+
 def write_report(
     path: str | Path,
     summary: dict[str, Any],
@@ -109,8 +138,11 @@ def write_report(
         body += f"<p class=\"abort\">Test aborted: {html.escape(reason)}</p>\n"
         body += _section("Before the abort", fg.abort_figures(
             data, names, summary.get("abort_time_s"), reason))
+    if summary.get("benchmark"):
+        body += _benchmark_table(summary["benchmark"])
+    rest = {k: v for k, v in summary.items() if k != "benchmark"}
     rows = "".join(f"<tr><td>{html.escape(k)}</td><td>{html.escape(_fmt(v))}</td></tr>"
-                   for k, v in flatten(summary).items())
+                   for k, v in flatten(rest).items())
     body += f"<h2>Summary</h2>\n<table>{rows}</table>\n"
     if np.size(data.get("time_s", [])):
         body += _section("Synchronisation (Figure 5.4)", fg.sync_figures(data, names))
