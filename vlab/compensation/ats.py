@@ -39,6 +39,7 @@ import numpy as np
 from scipy.signal import butter
 
 from vlab.compensation import _params
+from vlab.compensation._outer import CommandShaper, tick
 from vlab.compensation.mcsmd import OUTER_LOOPS
 from vlab.compensation.settings import LimitParams, initial_values, limits
 from vlab.core.params import param
@@ -62,7 +63,7 @@ class ATSParams(LimitParams):
                                  doc="upper bound of a2")
 
 
-class ATSController:
+class ATSController(CommandShaper):
     """The ``ats`` outer loop (an :class:`~vlab.core.protocols.OuterLoop`), one actuator each.
 
     Parameters
@@ -76,8 +77,6 @@ class ATSController:
     d0 : ndarray
         Initial interface displacement (m).
     """
-
-    rate = "outer"
 
     def __init__(self, n: int, delay_s, gain, *, window_s: float, filter_hz: float,
                  update_every: int, start_s: float, a1_max_s: float, a2_max_s2: float,
@@ -112,20 +111,6 @@ class ATSController:
         b, a = butter(2, self.filter_hz, fs=1.0 / dt)
         self._b, self._a = b, a
         self._lam = math.exp(-dt / self.window_s)
-
-    @property
-    def delay_s(self) -> np.ndarray:
-        """Delay handed to the predictor: none (the time series compensates)."""
-        return np.zeros(self.n)
-
-    @property
-    def amplitude_factor(self) -> np.ndarray:
-        """Amplitude factor handed to the predictor: one."""
-        return np.ones(self.n)
-
-    def update(self, time_s: float, d_des, d_act, d_des_next=None):
-        """Estimator interface: the predictor's constant inputs."""
-        return self.delay_s, self.amplitude_factor
 
     def gains(self) -> Mapping[str, np.ndarray]:
         """The coefficients to record: ``a0`` (-), ``a1`` (s), ``a2`` (s^2)."""
@@ -174,12 +159,7 @@ class ATSController:
         ``d_act_prev``, the measurement one sub-step old, belongs with the
         previous command: both enter the fit before this command is formed.
         """
-        dt = time_s - self._t
-        if not dt > 0.0:
-            dt = self._dt if self._dt > 0.0 else 1e-4
-        self._t = time_s
-        if abs(dt - self._dt) > 1e-9 * dt:
-            self._discretise(dt)
+        dt = tick(self, time_s)
         self._k += 1
         self._learn(np.asarray(d_act_prev, float) - self.d0)
         r = np.asarray(command, float) - self.d0

@@ -44,6 +44,7 @@ import numpy as np
 from scipy.signal import cont2discrete
 
 from vlab.compensation import _params
+from vlab.compensation._outer import CommandShaper, tick
 from vlab.compensation.mcsmd import OUTER_LOOPS
 from vlab.compensation.settings import LimitParams, initial_values, limits
 from vlab.core.params import param
@@ -80,7 +81,7 @@ def inverse_model_filter(delay_s: float, gain: float, lowpass_hz: float,
     return b / a[0], np.asarray(a, float) / a[0]
 
 
-class FeedforwardPI:
+class FeedforwardPI(CommandShaper):
     """The ``ff-pi`` outer loop (an :class:`~vlab.core.protocols.OuterLoop`).
 
     Parameters
@@ -98,8 +99,6 @@ class FeedforwardPI:
     d0 : ndarray
         Initial interface displacement (m); the filters start at rest there.
     """
-
-    rate = "outer"
 
     def __init__(self, n: int, delay_s, gain, lowpass_hz: float, kp: float, ki: float,
                  integral_limit_m: float, d0) -> None:
@@ -125,20 +124,6 @@ class FeedforwardPI:
         self._ba = [inverse_model_filter(float(self.model_delay_s[i]), float(self.model_gain[i]),
                                          self.lowpass_hz, dt) for i in range(self.n)]
 
-    @property
-    def delay_s(self) -> np.ndarray:
-        """Delay handed to the predictor: none (the feedforward compensates)."""
-        return np.zeros(self.n)
-
-    @property
-    def amplitude_factor(self) -> np.ndarray:
-        """Amplitude factor handed to the predictor: one."""
-        return np.ones(self.n)
-
-    def update(self, time_s: float, d_des, d_act, d_des_next=None):
-        """Estimator interface: nothing is estimated."""
-        return self.delay_s, self.amplitude_factor
-
     def gains(self) -> Mapping[str, np.ndarray]:
         """The feedback's integral term (m) to record."""
         return {"ffpi_integral_m": self._integral.copy()}
@@ -155,12 +140,7 @@ class FeedforwardPI:
         d_act_prev : array_like, shape (n,)
             Last measured displacement (m), one sub-step old.
         """
-        dt = time_s - self._t
-        if not dt > 0.0:
-            dt = self._dt if self._dt > 0.0 else 1e-4
-        self._t = time_s
-        if abs(dt - self._dt) > 1e-9 * dt:
-            self._discretise(dt)
+        dt = tick(self, time_s)
         r = np.asarray(command, float) - self.d0
         e = self._r_prev - (np.asarray(d_act_prev, float) - self.d0)
         lim = self.integral_limit_m

@@ -63,6 +63,7 @@ import numpy as np
 from scipy.linalg import expm, solve_continuous_lyapunov
 
 from vlab.compensation import _params
+from vlab.compensation._outer import tick
 from vlab.compensation.settings import LimitParams, initial_values, limits
 from vlab.core.errors import ScenarioError
 from vlab.core.params import param
@@ -336,12 +337,7 @@ class MCSmdController:
         ndarray, shape (n,)
             Modified command (m); always finite.
         """
-        dt = time_s - self._t
-        if not dt > 0.0:
-            dt = self._dt if self._dt > 0.0 else 1e-4
-        self._t = time_s
-        if abs(dt - self._dt) > 1e-9 * dt:  # a new sub-step (not float jitter of tk)
-            self._discretise(dt)
+        dt = tick(self, time_s)
         if self._scalar:
             return self._step_scalar(command, d_act_prev)
         c = np.asarray(command, float)
