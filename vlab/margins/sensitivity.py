@@ -270,8 +270,8 @@ def format_tornado(rows: Sequence[TornadoRow], base_edge: float | None = None,
 #: output carries it; docs/actuator-calibration.md, "Section 4.2 stability edge").
 FIDELITY_WARNINGS: dict[str, str] = {
     "delay-estimate": (
-        "the compensation.delay_ms edge (3.15 ms measured; the reference thesis, section 4.2: "
-        "between 3.0 and 3.1 ms) rests on the assumed bearing damping of the 45 kg carriage "
-        "(mass-scaled from Table 6.2; Figure 3.9 is not in the text): +/-50 % of it moves the "
-        "edge by 1.1 ms"),
+        "the compensation.delay_ms edge (3.1-3.15 ms measured; the reference thesis, "
+        "section 4.2: between 3.0 and 3.1 ms) rests on the assumed damping of the 45 kg "
+        "carriage's bearings (mass-scaled from Table 6.2; Figure 3.9 is not in the text) and "
+        "springs: +/-50 % of either moves the edge between 2.94 and 3.26 ms"),
 }
