@@ -61,13 +61,14 @@ def test_short_run_scores_the_compensated_test_and_the_uncompensated_one_lags():
     by the plant's delay, beyond J1's 0-49 sample window (12 ms), or the test goes unstable."""
     from vlab.scenarios.benchmark_eval import run_criteria
 
-    exp = _exp("duration_s=5", "benchmark.perturbed_plants=0")
+    exp = _exp("duration_s=5", "benchmark.perturbed_plants=0", "compensation.predictor=poly3",
+               "compensation.estimator=constant")
     res = exp.executive.run(exp.duration_s)
     j = run_criteria(exp.scenario, res)
     assert res.status == "completed"
     assert j["J1"] <= 0.5 and 0.5 < j["J2"] < 20.0
     assert set(j) == {f"J{i}" for i in range(1, 10)}
-    none = _exp("duration_s=5", "compensation.predictor=none")
+    none = _exp("duration_s=5", "compensation.predictor=none", "compensation.estimator=constant")
     r0 = none.executive.run(none.duration_s)
     j0 = run_criteria(none.scenario, r0)
     assert j0 is None or (j0["J1"] >= 11.9 and j0["J2"] > 3 * j["J2"])
@@ -83,3 +84,22 @@ def test_report_carries_the_j_table(tmp_path):
     text = write_report(tmp_path / "report.html", summary, {}, ["act1"]).read_text()
     assert "Silva, Gomez, Dyke" in text and "<td>J2 (%)</td><td>2.00</td>" in text
     assert "1 aborted, so no worst case" in text and "benchmark.nominal" not in text
+
+
+def test_linear_loop_of_the_benchmark_uses_its_published_plant():
+    """The benchmark's plant is linear: the loop is built on it (no identification).
+    Uncompensated, the 25 ms delay's negative damping k_e tau destabilises the frame's first
+    mode (3.6 Hz in case 1); poly3 with the plant's 25 ms delay restores it; the predicted
+    critical delay estimate lies where the remaining lag's negative damping meets the first
+    mode's damping."""
+    from vlab.margins.analytical import analytical_edge
+    from vlab.margins.loop import linear_loop
+
+    poly3 = ["compensation.predictor=poly3", "compensation.estimator=constant"]
+    good = linear_loop("rths-benchmark", poly3).mode()
+    none = linear_loop("rths-benchmark", [*poly3, "compensation.delay_ms=0"]).mode()
+    assert good.rho < 1.0 < none.rho
+    assert none.frequency_hz == pytest.approx(3.6, abs=0.2)
+    edge = analytical_edge("rths-benchmark", "compensation.delay_ms", 0.0, 25.0,
+                           overrides=tuple(poly3), tol=0.2)
+    assert edge.stable_side == "above" and 5.0 < edge.critical < 12.0

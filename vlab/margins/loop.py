@@ -168,6 +168,32 @@ def _identify(scenario: str, overrides: list[str], notes: dict):
     return fit
 
 
+def _benchmark_loop(scenario: str, overrides: list[str], exp: Experiment) -> LinearLoop:
+    """The RTHS benchmark's loop: its published plant is linear, so it is used as it is.
+
+    The plant (Silva et al. 2020) runs without its converters, noise and force
+    limit (:class:`~vlab.transfer.benchmark.BenchmarkPlant` ``linear=True``); the
+    transfer system reported is its command -> measured displacement, discrete at
+    the sub-step, the physical part the specimen's spring and dashpot.
+    """
+    from scipy.signal import cont2discrete
+
+    from vlab.transfer.benchmark import BenchmarkPlant, continuous_state_space
+
+    t = exp.clocks.sub_step_s
+    params = exp.executive.plant.params
+    exp.executive.plant = BenchmarkPlant(params, t, linear=True)
+    A, B, C, D = continuous_state_space(params)
+    Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, C[:1], D[:1]), t, method="zoh")
+    tr = LinearModel(Ad, Bd, Cd, Dd, t, ("act1_com_m",), ("act1_disp_m",))
+    phys = LinearModel(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)),
+                       -np.array([[params.k_e_N_m, params.c_e_N_s_m]]),
+                       inputs=("u_m", "u_dot_m_s"), outputs=("force_N",))
+    notes = {"left_out": ["the D/A and A/D converters (3.8 um steps)", "sensor noise",
+                          "the 8900 N actuator force limit"]}
+    return LinearLoop(scenario, tuple(overrides), exp, tr, phys, notes)
+
+
 def linear_loop(scenario: str, overrides: Sequence[str] = (), *,
                 transfer: str | LinearModel = "delay", delay_s: float | None = None,
                 amplitude: float | None = None) -> LinearLoop:
@@ -199,6 +225,8 @@ def linear_loop(scenario: str, overrides: Sequence[str] = (), *,
     if exp.scenario.get("experiment") != "hybrid":
         raise ScenarioError("experiment", exp.scenario.get("experiment"),
                             "stability margins need a hybrid test")
+    if exp.plant_name == "benchmark":
+        return _benchmark_loop(scenario, ov, exp)
     phys = _physical(exp)
     t, n = exp.clocks.sub_step_s, exp.executive.model.n_interface
     notes: dict = {}

@@ -35,10 +35,10 @@ __all__ = ["PARTS", "STANDARD", "bench_in_process", "bench_scenario", "format_ta
            "mj_step_cost_us", "sweep_throughput"]
 
 #: the standard scenarios and their overrides (``column-elcentro`` and ``mdof50-rig`` at
-#: their 10 ms / 5 ms main steps)
+#: their 10 ms / 5 ms main steps; ``rths-benchmark`` at its 4096 Hz sub-step, one plant)
 STANDARD: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("test-a", ()), ("test-b", ()), ("test-c", ()), ("mdof10", ()), ("mdof50-rig", ()),
-    ("column-elcentro", ()),
+    ("column-elcentro", ()), ("rths-benchmark", ()),
 )
 
 #: the parts of a sub-step's wall time

@@ -162,13 +162,17 @@ class BenchmarkPlant:
         Seed of the sensor-noise generator (rewound by :meth:`reset`).
     noise : bool
         ``False`` turns the sensor noise off (converters stay).
+    linear : bool
+        ``True``: the plant's linear model alone, for the linearised loop of
+        :mod:`vlab.margins` (no noise, no converters, no force limit), with
+        :meth:`state_vector` / :meth:`set_state_vector`.
     """
 
     name = "benchmark"
     n_interface = 1
 
     def __init__(self, params: BenchmarkParams, sub_step_s: float, *, seed: int = 0,
-                 noise: bool = True) -> None:
+                 noise: bool = True, linear: bool = False) -> None:
         t = float(sub_step_s)
         n = round(t * FS_HZ) if math.isfinite(t) else 0
         if n < 1 or abs(t - n * _DT) > 1e-12:
@@ -179,7 +183,8 @@ class BenchmarkPlant:
         self.t = n * _DT
         self.n_fs = n
         self.seed = seed
-        self.noise = bool(noise)
+        self.linear = bool(linear)
+        self.noise = bool(noise) and not self.linear
         self.saturation = float(inst["ad_da_saturation_V"])
         self.quantum = 2.0 ** -18
         self.force_limit_N = ACTUATOR_FORCE_LIMIT_N
@@ -204,10 +209,14 @@ class BenchmarkPlant:
 
     # ------------------------------------------------------------------ converters
     def _da(self, u: float) -> float:
+        if self.linear:
+            return u
         s = self.saturation
         return min(max(quantize(u, self.quantum), -s), s)
 
     def _ad(self, y: float) -> float:
+        if self.linear:
+            return y
         s = self.saturation
         return quantize(min(max(y, -s), s), self.quantum)
 
@@ -248,7 +257,7 @@ class BenchmarkPlant:
         for _ in range(self.n_fs):
             z = Ad @ z + bd * u
             self._k += 1
-            if not abs(z[2]) < lim:  # NaN fails too
+            if not abs(z[2]) < lim and not self.linear:  # NaN fails too
                 self._z = z
                 self.time_s = self._k * _DT
                 self._trip(float(z[2] * self._p_scale))
@@ -270,6 +279,16 @@ class BenchmarkPlant:
         x, v, a, f = self._meas
         return InterfaceState.trusted(self.time_s, np.array([x]), np.array([v]),
                                       np.array([a]), np.array([-f]))
+
+    def state_vector(self) -> np.ndarray:
+        """The (balanced) state and the held command, flattened (the linearised loop's state)."""
+        return np.concatenate([self._z, [self._u]])
+
+    def set_state_vector(self, x: np.ndarray) -> None:
+        """Inverse of :meth:`state_vector` (the readings are taken again, without noise)."""
+        x = np.asarray(x, float)
+        self._z, self._u = x[:5].copy(), float(x[5])
+        self._sample()
 
     def state(self) -> np.ndarray:
         """The physical state ``[q, q', p, y0, y0']`` (a copy)."""
