@@ -42,7 +42,9 @@ def test_numerical_part_carries_the_whole_frames_ground_force():
 
 @pytest.mark.parametrize("sets,key", [(["numerical.case=5"], "numerical.case"),
                                       (["numerical.plant_draw=-1"], "numerical.plant_draw"),
-                                      (["sub_step_ms=0.2", "main_step_ms=1.0"], "sub_step_ms")])
+                                      (["sub_step_ms=0.2", "main_step_ms=1.0"], "sub_step_ms"),
+                                      (["benchmark.perturbed_plants=-1"],
+                                       "benchmark.perturbed_plants")])
 def test_bad_benchmark_settings_name_their_key(sets, key):
     with pytest.raises(ScenarioError) as exc:
         _exp(*sets)

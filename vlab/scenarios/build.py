@@ -285,6 +285,7 @@ def _benchmark_plant(sc, clocks, model, emulated, drive) -> _PlantBuild:
     """The RTHS benchmark's plant with the same draw as the numerical model's specimen."""
     from vlab.numerical.benchmark_problem import plant_draw
     from vlab.transfer.benchmark import BenchmarkPlant
+    from vlab.transfer.registry import BenchmarkPlantParams
 
     if sc.get("numerical.model") != "rths-benchmark":
         raise ScenarioError("plant", "benchmark", 'needs numerical.model = "rths-benchmark"')
@@ -293,8 +294,9 @@ def _benchmark_plant(sc, clocks, model, emulated, drive) -> _PlantBuild:
                             "the benchmark's specimen has no excitation actuator")
     with renamed({"plant_draw": "numerical.plant_draw"}):
         params = plant_draw(int(sc.get("numerical.plant_draw")))
+    settings = sc.params(BenchmarkPlantParams, "benchmark.")  # checked: perturbed_plants >= 0
     plant = BenchmarkPlant(params, clocks.sub_step_s, seed=int(sc.get("seed")),
-                           noise=bool(sc.get("benchmark.noise")))
+                           noise=bool(settings.noise))
     K = np.array([[params.k_e_N_m]])
     C = np.array([[params.c_e_N_s_m]])
     return _PlantBuild(plant, K, C)
