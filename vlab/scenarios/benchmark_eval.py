@@ -40,7 +40,7 @@ def _reference(sc, time_s: np.ndarray) -> np.ndarray:
     g = load_ground_motion(str(sc.get("excitation.record")), float(sc.get("excitation.scale")))
     dt = float(time_s[1] - time_s[0])
     grid = np.concatenate([[0.0], time_s])
-    ag = np.array([g(t) for t in grid])
+    ag = np.interp(grid, g.time_s, g.accel_m_s2, left=0.0, right=0.0)  # g(t), zero outside
     return reference_response(frame.M, frame.K_lin, frame.C, ag, dt)[1:]
 
 
