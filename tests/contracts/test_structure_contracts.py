@@ -29,6 +29,7 @@ EXCITATION_CASES = {
     "sine-sweep": {"amplitude_mm": 2.0, "f_end_hz": 10.0},
     "ground-motion": {},
     "triangle": {"amplitude_mm": 6.0, "frequency_hz": 2.0},
+    "ground-chirp": {},
 }
 
 

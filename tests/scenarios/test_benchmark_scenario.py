@@ -105,3 +105,27 @@ def test_linear_loop_of_the_benchmark_uses_its_published_plant():
     edge = analytical_edge("rths-benchmark", "compensation.delay_ms", 0.0, 25.0,
                            overrides=tuple(poly3), tol=0.2)
     assert edge.stable_side == "above" and 5.0 < edge.critical < 12.0
+
+
+def test_ground_chirp_sweeps_linearly_and_is_scored():
+    """The benchmark's chirp option: a(t) = A sin(2 pi (f0 t + (f1 - f0) t^2 / 2T)); its
+    zero crossings count the integral of the linearly rising frequency."""
+    from vlab.hybrid.excitation import GroundChirp
+
+    g = GroundChirp(0.4, 0.0, 10.0, 20.0)
+    t = np.arange(0.0, 20.0, 1e-4)
+    a = np.array([g(x) for x in t])
+    crossings = np.count_nonzero(np.diff(np.signbit(a)))
+    assert crossings == pytest.approx(2 * 10.0 * 20.0 / 2, abs=2)  # 2 per cycle, 100 cycles
+    assert np.max(np.abs(a)) == pytest.approx(0.4, rel=1e-3)
+    assert g(-0.1) == g(20.1) == 0.0
+
+
+def test_no_excitation_has_nothing_to_score_and_does_not_fail():
+    exp = _exp("excitation.kind=none", "duration_s=0.5")
+    res = exp.executive.run(exp.duration_s)
+    from vlab.scenarios.benchmark_eval import benchmark_summary
+
+    b = benchmark_summary(exp.scenario, res, build=build_experiment)
+    assert res.status == "completed" and b["nominal"] is None and b["worst"] is None
+    assert b["perturbed"] == [] and b["aborted"] == []

@@ -21,6 +21,8 @@ from vlab.core.registry import Registry
 
 __all__ = [
     "EXCITATIONS",
+    "GroundChirp",
+    "GroundChirpParams",
     "GroundMotion",
     "GroundMotionParams",
     "NoExcitationParams",
@@ -254,6 +256,63 @@ class GroundMotionParams:
                       doc="ground acceleration record")
 def _ground_motion(p: GroundMotionParams, length_s: float) -> GroundMotion:
     return load_ground_motion(p.record, float(p.scale))
+
+
+@dataclass(frozen=True)
+class GroundChirp:
+    """A linear chirp of ground acceleration, zero outside ``[0, length_s]``.
+
+    ``a(t) = A sin(2 pi (f0 t + (f1 - f0) t^2 / (2 T)))``: the frequency rises
+    linearly from ``f0`` at ``t = 0`` to ``f1`` at ``t = T`` (the Simulink
+    Chirp Signal block the RTHS benchmark uses, Silva et al. 2020, with its
+    amplitude ``A``).
+
+    Parameters
+    ----------
+    amplitude_m_s2 : float
+        ``A`` (m/s^2).
+    f_start_hz, f_end_hz : float
+        ``f0``, ``f1`` (Hz).
+    length_s : float
+        ``T`` (s).
+    """
+
+    amplitude_m_s2: float
+    f_start_hz: float
+    f_end_hz: float
+    length_s: float
+
+    def __call__(self, t: float) -> float:
+        """Ground acceleration (m/s^2) at time ``t`` (s)."""
+        if t < 0.0 or t > self.length_s:
+            return 0.0
+        f0, T = self.f_start_hz, self.length_s
+        phase = 2.0 * math.pi * (f0 * t + (self.f_end_hz - f0) * t * t / (2.0 * T))
+        return self.amplitude_m_s2 * math.sin(phase)
+
+
+@dataclass(frozen=True)
+class GroundChirpParams:
+    """``kind = "ground-chirp"``: a chirp of ground acceleration (the RTHS benchmark's option)."""
+
+    applies: ClassVar[str] = "ground"
+    hybrid: ClassVar[bool] = True
+    open_loop: ClassVar[bool] = False
+
+    chirp_amplitude_m_s2: float = param(1.0, unit="m/s^2", lo=0.0,
+                                        doc="amplitude of the ground-acceleration chirp")
+    chirp_f_start_hz: float = param(0.0, unit="Hz", lo=0.0, doc="chirp start frequency")
+    chirp_f_end_hz: float = param(10.0, unit="Hz", lo=0.0, doc="chirp end frequency")
+    chirp_length_s: float | None = param(None, unit="s", lo=0.0, lo_open=True,
+                                         doc="chirp length (default: the whole run)")
+
+
+@EXCITATIONS.register("ground-chirp", params=GroundChirpParams,
+                      doc="linear chirp of ground acceleration (RTHS benchmark option)")
+def _ground_chirp(p: GroundChirpParams, length_s: float) -> GroundChirp:
+    T = float(length_s if p.chirp_length_s is None else p.chirp_length_s)
+    return GroundChirp(float(p.chirp_amplitude_m_s2), float(p.chirp_f_start_hz),
+                       float(p.chirp_f_end_hz), T)
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 
 from vlab.analysis.benchmark_criteria import CRITERIA, evaluate, reference_response
-from vlab.hybrid.excitation import load_ground_motion
+from vlab.core.errors import renamed
+from vlab.hybrid.excitation import EXCITATIONS, GroundMotion
 
 __all__ = ["benchmark_summary", "run_criteria"]
 
@@ -37,22 +38,36 @@ def _reference(sc, time_s: np.ndarray) -> np.ndarray:
     from vlab.numerical.benchmark_problem import benchmark_frame
 
     frame = benchmark_frame(int(sc.get("numerical.case")), whole=True)
-    g = load_ground_motion(str(sc.get("excitation.record")), float(sc.get("excitation.scale")))
+    entry = EXCITATIONS.entry(sc.get("excitation.kind"))
+    with renamed(prefix=EXCITATIONS.prefix):
+        g = entry.factory(sc.params(entry.params, EXCITATIONS.prefix), float(sc.get("duration_s")))
     dt = float(time_s[1] - time_s[0])
     grid = np.concatenate([[0.0], time_s])
-    ag = np.interp(grid, g.time_s, g.accel_m_s2, left=0.0, right=0.0)  # g(t), zero outside
+    if g is None:  # no excitation
+        ag = np.zeros(grid.size)
+    elif isinstance(g, GroundMotion):  # a record: g(t) sampled in one call, zero outside
+        ag = np.interp(grid, g.time_s, g.accel_m_s2, left=0.0, right=0.0)
+    else:
+        ag = np.array([g(t) for t in grid])
     return reference_response(frame.M, frame.K_lin, frame.C, ag, dt)[1:]
 
 
 def run_criteria(sc, result) -> dict[str, float] | None:
-    """J1-J9 of one completed run (``None`` for an aborted one)."""
+    """J1-J9 of one completed run.
+
+    ``None`` for an aborted run, or for one whose reference does not move (no
+    excitation: the criteria are normalised by the reference's motion).
+    """
     if result.status != "completed":
         return None
     t = np.asarray(result.time_s, float)
+    ref = _reference(sc, t)
+    if not np.all(np.ptp(ref, axis=0) > 0):
+        return None
     num = np.column_stack([np.interp(t, result.main_time_s, result.main_disp_m[:, j])
                            for j in range(result.main_disp_m.shape[1])])
     fs = 1.0 / float(t[1] - t[0])
-    return evaluate(result.d_act[:, 0], result.d_des[:, 0], _reference(sc, t), num, fs_hz=fs)
+    return evaluate(result.d_act[:, 0], result.d_des[:, 0], ref, num, fs_hz=fs)
 
 
 def _stats(rows: list[dict[str, float]], aborted: bool) -> tuple[dict, dict | None]:
@@ -88,10 +103,10 @@ def benchmark_summary(sc, result, *, build: Callable[[Any], Any],
         exp = build(sk)
         res = exp.executive.run(exp.duration_s)
         j = run_criteria(sk, res)
-        if j is None:
+        if res.status != "completed":
             aborted.append({"plant_draw": k, "reason": res.abort_reason,
                             "time_s": float(res.abort_time_s)})
-        else:
+        elif j is not None:  # None: nothing to score (no excitation)
             rows.append({"plant_draw": k, **j})
         if progress is not None:
             progress(k, n)
