@@ -137,8 +137,13 @@ def test_numerical_imports_no_physics_engine_rerun_or_layer_above():
     assert not bad, _report(bad, "vlab.numerical imports mujoco, rerun or a layer above it")
 
 
+#: the program's entry points, above every layer (``python -m vlab``)
+ENTRY_POINTS = {"vlab.__main__"}
+
+
 def test_only_the_cli_imports_the_cli():
-    bad = [r for r in IMPORTS if _layer(r[3]) == "cli" and _layer(r[1]) != "cli"]
+    bad = [r for r in IMPORTS if _layer(r[3]) == "cli" and _layer(r[1]) != "cli"
+           and r[1] not in ENTRY_POINTS]
     assert not bad, _report(bad, "a module outside vlab/cli imports vlab.cli")
 
 

@@ -42,9 +42,12 @@ def subcommands() -> dict:
 
 
 def _parser(commands: dict) -> argparse.ArgumentParser:
+    from vlab import __version__
+
     p = _Parser(
         prog="vlab", description="vlab: a virtual laboratory for real-time hybrid simulation"
     )
+    p.add_argument("--version", action="version", version=f"vlab {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, mod in commands.items():
         mod.add_arguments(sub.add_parser(name, help=mod.HELP, description=mod.HELP))
