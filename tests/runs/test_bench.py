@@ -12,7 +12,10 @@ from vlab.runs.bench import PARTS, format_table
 def test_bench_writes_the_split_and_the_physics_share(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert main(["bench", "test-a", "--duration", "2", "--repeat", "2", "--json", str(out)]) == 0
-    (row,) = json.loads(out.read_text())["scenarios"]
+    res = json.loads(out.read_text())
+    assert set(res) >= {"machine", "scenarios"} and list(res["scenarios"]) == ["test-a"]
+    row = res["scenarios"]["test-a"]  # the notes/contracts.md layout: one entry per name
+    assert row["realtime_factor"] == row["realtime_factor_median"] > 0
     assert row["status"] == "completed" and row["kernels"] == "compiled"
     assert row["simulated_s"] == pytest.approx(2.0) and row["sub_steps"] == 4000
     assert row["wall_s_min"] <= row["wall_s_median"] <= row["wall_s_max"]

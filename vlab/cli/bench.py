@@ -69,6 +69,18 @@ def _peer() -> dict | None:
     return costs
 
 
+def _by_name(rows: list[dict]) -> dict[str, dict]:
+    """``{scenario name: row}`` (the ``vlab bench --json`` contract), ``realtime_factor`` the
+    median; a name benched twice (other overrides) gets ``#2``, ``#3``."""
+    out: dict[str, dict] = {}
+    for row in rows:
+        name, k = str(row["scenario"]), 2
+        while name in out:
+            name, k = f"{row['scenario']}#{k}", k + 1
+        out[name] = {"realtime_factor": row.get("realtime_factor_median"), **row}
+    return out
+
+
 def handle(args) -> int:
     """Run the benchmark, print the table, write ``--json``."""
     from vlab.runs import bench
@@ -99,7 +111,7 @@ def handle(args) -> int:
                                              repeat=repeat))
             sys.stderr.write(f"bench: {name} done\n")
         print(bench.format_table(rows))
-        res = {"scenarios": rows, "numerical_peer": _peer()}
+        res = {"scenarios": _by_name(rows), "numerical_peer": _peer()}
     res["machine"] = {"python": platform.python_version(), "platform": platform.platform(),
                       "processor": platform.processor() or platform.machine(),
                       "cores": os.cpu_count()}
