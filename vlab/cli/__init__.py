@@ -7,7 +7,8 @@ Each subcommand lives in its own module of this package, which defines
 
 Modules are discovered at start-up, so adding a subcommand never edits
 this file.  Bad input ends with exit code 2 and a one-line message naming
-the key and value; an aborted test is a result (exit code 0).
+the key and value; an aborted test is a result, written in full, with exit
+code 3 from ``vlab run`` (0 with ``--allow-abort``); 130 is an interrupt.
 """
 
 from __future__ import annotations
@@ -45,8 +46,9 @@ def _parser(commands: dict) -> argparse.ArgumentParser:
     from vlab import __version__
 
     p = _Parser(
-        prog="vlab", description="vlab: a virtual laboratory for real-time hybrid simulation"
-    )
+        prog="vlab", description="vlab: a virtual laboratory for real-time hybrid simulation",
+        epilog="exit codes: 0 completed, 2 bad input (one line naming the key and value), "
+               "3 the test aborted (vlab run; the run folder says why), 130 interrupted")
     p.add_argument("--version", action="version", version=f"vlab {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name, mod in commands.items():

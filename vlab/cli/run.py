@@ -3,6 +3,11 @@
 The work is :func:`vlab.runs.run_scenario` (re-exported here for callers of
 the old location); this module parses the options, opens the live stream
 when asked and prints the one-line result.
+
+Exit codes: 0 the test completed, 2 bad input, 3 the test aborted (an
+interlock, the 8900 N limit of the RTHS benchmark, or divergence; the run
+folder is complete and says why) unless ``--allow-abort`` (a sweep or a demo
+that expects aborts), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -11,10 +16,13 @@ import sys
 
 from vlab.runs import run_scenario
 
-__all__ = ["COMMAND", "HELP", "add_arguments", "handle", "run_scenario"]
+__all__ = ["ABORTED", "COMMAND", "HELP", "add_arguments", "handle", "run_scenario"]
 
 COMMAND = "run"
-HELP = "run a scenario"
+HELP = "run a scenario (exit code 0 completed, 2 bad input, 3 the test aborted)"
+
+#: exit code of a test that aborted (a result, not an error: the folder is complete)
+ABORTED = 3
 
 
 def add_arguments(r) -> None:
@@ -29,6 +37,8 @@ def add_arguments(r) -> None:
         "--record-rate", type=float, default=None, metavar="HZ", help="decimate the recording"
     )
     r.add_argument("--quiet", action="store_true", help="no progress output")
+    r.add_argument("--allow-abort", action="store_true",
+                   help="exit 0 when the test aborts (default: exit code 3)")
     r.add_argument("--viewer", action="store_true",
                    help="spawn the Rerun viewer and stream the run live (file without a display)")
     r.add_argument("--connect", default=None, metavar="URL",
@@ -66,4 +76,4 @@ def handle(args) -> int:
     if summary.get("abort_reason"):
         line += f"\n  aborted: {summary['abort_reason']}"
     print(line)
-    return 0
+    return ABORTED if status == "aborted" and not args.allow_abort else 0
