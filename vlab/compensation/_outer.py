@@ -1,16 +1,17 @@
-"""What the outer loops (section 5.2.4 of the reference thesis) share: their sub-step clock.
+"""What the outer loops (section 5.2.4 of the reference thesis) share.
 
 An outer loop learns the sub-step from the times of successive ``modify``
-calls and rebuilds its discrete filters when it changes; those that shape the
-command themselves (``ats``, ``ff-pi``) hand the predictor no delay and unit
-amplitude.
+calls and rebuilds its discrete filters when it changes (:func:`tick`); those
+that shape the command themselves (``ats``, ``ff-pi``) hand the predictor no
+delay and unit amplitude (:class:`CommandShaper`) and run second-order
+filters on each actuator (:func:`biquad_step`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CommandShaper", "tick"]
+__all__ = ["CommandShaper", "biquad_step", "tick"]
 
 
 def tick(loop, time_s: float) -> float:
@@ -26,6 +27,20 @@ def tick(loop, time_s: float) -> float:
     if abs(dt - loop._dt) > 1e-9 * dt:
         loop._discretise(dt)
     return dt
+
+
+def biquad_step(b: np.ndarray, a: np.ndarray, state: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """One step of ``(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`` on each actuator.
+
+    Direct form I.  ``b``, ``a``: ``(3,)`` for every actuator or ``(n, 3)`` one row
+    each (``a[..., 0] = 1``); ``state``: ``(n, 4)``, the last two inputs and the
+    last two outputs, updated in place; ``x``: ``(n,)``.  Returns the outputs.
+    """
+    y = (b[..., 0] * x + b[..., 1] * state[:, 0] + b[..., 2] * state[:, 1]
+         - a[..., 1] * state[:, 2] - a[..., 2] * state[:, 3])
+    state[:, 1], state[:, 0] = state[:, 0], x
+    state[:, 3], state[:, 2] = state[:, 2], y
+    return y
 
 
 class CommandShaper:

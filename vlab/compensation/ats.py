@@ -39,7 +39,7 @@ import numpy as np
 from scipy.signal import butter
 
 from vlab.compensation import _params
-from vlab.compensation._outer import CommandShaper, tick
+from vlab.compensation._outer import CommandShaper, biquad_step, tick
 from vlab.compensation.mcsmd import OUTER_LOOPS
 from vlab.compensation.settings import LimitParams, initial_values, limits
 from vlab.core.params import param
@@ -116,20 +116,11 @@ class ATSController(CommandShaper):
         """The coefficients to record: ``a0`` (-), ``a1`` (s), ``a2`` (s^2)."""
         return {f"ats_a{i}": self.a[:, i].copy() for i in range(3)}
 
-    def _filter(self, state: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """One step of the two-pole low-pass (direct form I) on each actuator."""
-        b, a = self._b, self._a
-        y = b[0] * x + b[1] * state[:, 0] + b[2] * state[:, 1] - a[1] * state[:, 2] \
-            - a[2] * state[:, 3]
-        state[:, 1], state[:, 0] = state[:, 0], x
-        state[:, 3], state[:, 2] = state[:, 2], y
-        return y
-
     def _learn(self, x_meas: np.ndarray) -> None:
         """Accumulate the window's normal equations; solve every ``update_every`` sub-steps."""
         dt = self._dt
-        uf = self._filter(self._fu, self._u_prev)
-        xf = self._filter(self._fx, x_meas)
+        uf = biquad_step(self._b, self._a, self._fu, self._u_prev)
+        xf = biquad_step(self._b, self._a, self._fx, x_meas)
         self._xf = np.column_stack([xf, self._xf[:, :2]])
         if self._k < 3:
             return

@@ -44,7 +44,7 @@ import numpy as np
 from scipy.signal import cont2discrete
 
 from vlab.compensation import _params
-from vlab.compensation._outer import CommandShaper, tick
+from vlab.compensation._outer import CommandShaper, biquad_step, tick
 from vlab.compensation.mcsmd import OUTER_LOOPS
 from vlab.compensation.settings import LimitParams, initial_values, limits
 from vlab.core.params import param
@@ -114,15 +114,16 @@ class FeedforwardPI(CommandShaper):
     def reset(self) -> None:
         """Back to rest at ``d0``: filter histories and integral cleared."""
         self._t = 0.0
-        self._hist_r: list[list[float]] = [[0.0, 0.0] for _ in range(self.n)]
-        self._hist_u: list[list[float]] = [[0.0, 0.0] for _ in range(self.n)]
+        self._state = np.zeros((self.n, 4))  # the filter's last two demands and outputs
         self._r_prev = np.zeros(self.n)
         self._integral = np.zeros(self.n)
 
     def _discretise(self, dt: float) -> None:
         self._dt = dt
-        self._ba = [inverse_model_filter(float(self.model_delay_s[i]), float(self.model_gain[i]),
-                                         self.lowpass_hz, dt) for i in range(self.n)]
+        ba = [inverse_model_filter(float(self.model_delay_s[i]), float(self.model_gain[i]),
+                                   self.lowpass_hz, dt) for i in range(self.n)]
+        self._b = np.array([b for b, _ in ba])  # (n, 3), one filter per actuator
+        self._a = np.array([a for _, a in ba])
 
     def gains(self) -> Mapping[str, np.ndarray]:
         """The feedback's integral term (m) to record."""
@@ -145,14 +146,7 @@ class FeedforwardPI(CommandShaper):
         e = self._r_prev - (np.asarray(d_act_prev, float) - self.d0)
         lim = self.integral_limit_m
         self._integral = np.clip(self._integral + self.ki * e * dt, -lim, lim)
-        out = np.empty(self.n)
-        for i in range(self.n):
-            (b0, b1, b2), (_, a1, a2) = self._ba[i]
-            hr, hu = self._hist_r[i], self._hist_u[i]
-            u = b0 * r[i] + b1 * hr[0] + b2 * hr[1] - a1 * hu[0] - a2 * hu[1]
-            hr[1], hr[0] = hr[0], float(r[i])
-            hu[1], hu[0] = hu[0], u
-            out[i] = u
+        out = biquad_step(self._b, self._a, self._state, r)
         self._r_prev = r
         cmd = self.d0 + out + self.kp * e + self._integral
         return np.where(np.isfinite(cmd), cmd, np.asarray(command, float))
@@ -166,7 +160,7 @@ class FeedforwardPI(CommandShaper):
         B = np.zeros((2 * n, n))
         C = np.zeros((n, 2 * n))
         D = np.zeros((n, n))
-        for i, (b, a) in enumerate(self._ba):  # controllable canonical form of (b, a)
+        for i, (b, a) in enumerate(zip(self._b, self._a, strict=True)):  # controllable canonical
             j = 2 * i
             A[j, j:j + 2] = -a[1:]
             A[j + 1, j] = 1.0
