@@ -52,16 +52,18 @@ def _reference(sc, time_s: np.ndarray) -> np.ndarray:
     return reference_response(frame.M, frame.K_lin, frame.C, ag, dt)[1:]
 
 
-def run_criteria(sc, result) -> dict[str, float] | None:
+def run_criteria(sc, result, reference: np.ndarray | None = None) -> dict[str, float] | None:
     """J1-J9 of one completed run.
 
-    ``None`` for an aborted run, or for one whose reference does not move (no
-    excitation: the criteria are normalised by the reference's motion).
+    ``reference``: the reference response at the run's sub-steps when already
+    computed (it depends on the building case and the excitation, not on the
+    plant draw).  ``None`` for an aborted run, or for one whose reference does
+    not move (no excitation: the criteria are normalised by the reference's motion).
     """
     if result.status != "completed":
         return None
     t = np.asarray(result.time_s, float)
-    ref = _reference(sc, t)
+    ref = _reference(sc, t) if reference is None or len(reference) != t.size else reference
     if not np.all(np.ptp(ref, axis=0) > 0):
         return None
     num = np.column_stack([np.interp(t, result.main_time_s, result.main_disp_m[:, j])
@@ -96,13 +98,15 @@ def benchmark_summary(sc, result, *, build: Callable[[Any], Any],
     from vlab.scenarios.loader import Scenario
 
     n = int(sc.get("benchmark.perturbed_plants"))
-    nominal = run_criteria(sc, result)
+    ref = _reference(sc, np.asarray(result.time_s, float)) if result.status == "completed" \
+        else None  # the same frame and ground motion for every plant draw
+    nominal = run_criteria(sc, result, ref)
     rows, aborted = [], []
     for k in range(1, n + 1):
         sk = Scenario(sc.name, {**sc.values, "numerical.plant_draw": k}, sc.source)
         exp = build(sk)
         res = exp.executive.run(exp.duration_s)
-        j = run_criteria(sk, res)
+        j = run_criteria(sk, res, ref)
         if res.status != "completed":
             aborted.append({"plant_draw": k, "reason": res.abort_reason,
                             "time_s": float(res.abort_time_s)})
