@@ -42,8 +42,8 @@ RUNS: dict[str, list[str]] = {
 #: the three lab examples of the carriage-rig discrepancy workflow
 EXAMPLE_NAMES = ("example_none", "example_coulomb", "example_gap")
 
-#: summary/findings keys that measure the machine, not the physics
-_MACHINE_WORDS = ("wall", "cpu", "realtime", "elapsed", "seconds_taken")
+#: summary/findings keys that measure the machine or say who ran it (provenance), not the physics
+_MACHINE_WORDS = ("wall", "cpu", "realtime", "elapsed", "seconds_taken", "provenance")
 
 
 def _strip(obj):

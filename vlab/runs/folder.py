@@ -245,7 +245,7 @@ def write_run(
                         rig=rig, summary=summary)
 
     def html(path: Path) -> None:
-        write_report(path, summary, data, actuator_names)
+        write_report(path, summary, data, actuator_names, scenario=scenario)
 
     files = (summary, data, scenario_text, recording if record else None,
              html if report else None)

@@ -30,7 +30,7 @@ def report_run_dir(run_dir: str | Path, out: str | Path | None = None) -> Path:
 
     rec = read_run(run_dir)
     return write_report(Path(out) if out else Path(run_dir) / "report.html", rec.summary,
-                        rec.data, rec.actuator_names)
+                        rec.data, rec.actuator_names, scenario=rec.scenario)
 
 
 def write_compare(out: str | Path, run_dirs: list[str | Path]) -> Path:

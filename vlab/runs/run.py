@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import shlex
+import subprocess
 import sys
 from collections.abc import Callable
 from datetime import UTC, datetime
@@ -15,7 +17,7 @@ from vlab.runs.folder import write_run
 from vlab.scenarios.build import build_experiment
 from vlab.scenarios.loader import load_scenario
 
-__all__ = ["default_folder", "run_data", "run_scenario"]
+__all__ = ["default_folder", "provenance", "run_data", "run_scenario"]
 
 
 def default_folder(name: str, kind: str = "") -> Path:
@@ -51,6 +53,35 @@ def run_data(result, actuator_names: list[str], dof_names: list[str]) -> dict[st
     for name, arr in getattr(result, "gains", {}).items():  # per sub-step controller gains
         data[f"gain_{name}"] = arr
     return data
+
+
+def _git_commit() -> str | None:
+    """The commit of the checkout vlab runs from, or None (an installed wheel, no git)."""
+    root = Path(__file__).resolve().parents[2]
+    if not (root / ".git").exists():
+        return None
+    try:
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", "--short=12", "HEAD"],
+                             capture_output=True, text=True, timeout=5, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def provenance(scenario_name: str, overrides: list[str] | None, out: Path) -> dict:
+    """Who made a run folder: vlab version, git commit, UTC date and the command that repeats it.
+
+    The command is ``vlab run`` with the same scenario and ``--set`` overrides
+    (``--out`` and recording options are not part of the test).
+    """
+    from vlab import __version__
+
+    cmd = ["vlab", "run", scenario_name]
+    for item in overrides or []:
+        cmd += ["--set", item]
+    return {"vlab_version": __version__, "git_commit": _git_commit(),
+            "date_utc": datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
+            "command": shlex.join(cmd + ["--out", str(out)])}
 
 
 def _summary(scenario, exp, result) -> dict:
@@ -130,6 +161,7 @@ def run_scenario(
     if observe is not None:
         observe.finish(result)
     summary = _summary(scenario, exp, result)
+    summary["provenance"] = provenance(scenario_name, overrides, out)
     data = run_data(result, exp.actuator_names, exp.dof_names)
     write_run(out, summary, data, scenario.nested(), actuator_names=exp.actuator_names,
               dof_names=exp.dof_names, record=record, record_rate_hz=record_rate_hz,

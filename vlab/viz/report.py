@@ -116,6 +116,8 @@ def write_report(
     summary: dict[str, Any],
     data: dict[str, np.ndarray],
     actuator_names: list[str],
+    *,
+    scenario: dict[str, Any] | None = None,
 ) -> Path:
     """Write the ``report.html`` of one run.
 
@@ -129,6 +131,8 @@ def write_report(
         ``timeseries.npz`` content.
     actuator_names : list of str
         Interface actuators (columns of the sub-step series).
+    scenario : dict, optional
+        The resolved scenario (``scenario.toml``, nested), echoed as the test set-up.
     """
     path = Path(path)
     names = list(actuator_names)
