@@ -42,15 +42,18 @@ __all__ = [
 def scenario_dir() -> Path:
     """The ``scenarios/`` folder.
 
-    ``$VLAB_SCENARIOS`` if set, else the checkout's ``scenarios/`` next to the
-    package, else ``./scenarios``.
+    ``$VLAB_SCENARIOS`` if set; else the checkout's ``scenarios/`` next to the
+    package (a source checkout or an editable install); else the copy an
+    installed wheel carries (``vlab/_bundled/scenarios``, put there by the
+    build hook in ``setup.py``); else ``./scenarios``.
     """
     env = os.environ.get("VLAB_SCENARIOS")
     if env:
         return Path(env)
-    here = Path(__file__).resolve().parents[2] / "scenarios"
-    if here.is_dir():
-        return here
+    package = Path(__file__).resolve().parents[1]
+    for here in (package.parent / "scenarios", package / "_bundled" / "scenarios"):
+        if here.is_dir():
+            return here
     return Path.cwd() / "scenarios"
 
 
