@@ -105,16 +105,20 @@ def test_files_have_the_permissions_of_a_plain_write(tmp_path):
         assert (out / name).stat().st_mode & 0o777 == plain.stat().st_mode & 0o777
 
 
-def test_non_empty_folder_is_written_into_file_by_file(tmp_path):
+def test_non_empty_folder_is_refused_without_force_and_replaced_whole_with_it(tmp_path):
     out = tmp_path / "run"
     out.mkdir()
     (out / "notes.txt").write_text("kept")
-    (out / "summary.json").write_text("{}")
-    _write(out, n=7)
-    assert {p.name for p in out.iterdir()} == NO_RRD | {"notes.txt"}
-    assert (out / "notes.txt").read_text() == "kept"
-    assert read_run(out).summary["scenario"] == "tiny"
+    (out / "recording.rrd").write_text("stale recording of an earlier run")
+    with pytest.raises(ScenarioError, match="not empty \\(use --force"):
+        _write(out, n=7)
+    assert {p.name for p in out.iterdir()} == {"notes.txt", "recording.rrd"}
+    summary, data, scenario = _small(n=7)
+    write_run(out, summary, data, scenario, actuator_names=["act1"], dof_names=["m1"],
+              record=False, force=True)
+    assert {p.name for p in out.iterdir()} == NO_RRD  # no stale recording beside the summary
     assert read_run(out).data["main_disp_m"].shape == (7, 1)
+    assert _partials(tmp_path) == [] and [p.name for p in tmp_path.iterdir()] == ["run"]
 
 
 @pytest.mark.parametrize("exists", [False, True])
@@ -131,11 +135,12 @@ def test_summary_json_is_moved_into_place_last(tmp_path, monkeypatch, exists):
         real(src, dst)
 
     monkeypatch.setattr(folder_mod.os, "replace", spy)
-    _write(out)
+    summary, data, scenario = _small()
+    write_run(out, summary, data, scenario, actuator_names=["act1"], dof_names=["m1"],
+              record=False, force=exists)
     files = [m for m in moved if m in RUN_FILES]
     assert files[-1] == "summary.json" and sorted(files) == sorted(NO_RRD)
-    if not exists:
-        assert moved[-1] == "run"  # the whole folder moved into place after its files
+    assert moved[-1] == "run"  # the whole folder moved into place after its files
 
 
 def _failing_report(*args, **kwargs):
@@ -150,15 +155,17 @@ def test_failed_write_leaves_no_folder_and_no_temporary(tmp_path, monkeypatch):
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
-def test_failed_write_into_a_used_folder_leaves_no_summary(tmp_path, monkeypatch):
+def test_failed_forced_write_leaves_the_old_run_whole(tmp_path, monkeypatch):
     out = tmp_path / "run"
     _write(out)
-    (out / "notes.txt").write_text("x")
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
     monkeypatch.setattr("vlab.viz.write_report", _failing_report)
+    summary, data, scenario = _small(n=3)
     with pytest.raises(RuntimeError, match="disk full"):
-        _write(out, n=3)
-    assert not (out / "summary.json").exists()  # no summary: not a complete run
-    assert _partials(out) == []
+        write_run(out, summary, data, scenario, actuator_names=["act1"], dof_names=["m1"],
+                  record=False, force=True)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert _partials(tmp_path) == []
 
 
 def test_bad_scenario_copy_is_refused_before_anything_is_written(tmp_path):

@@ -45,7 +45,7 @@ def build_summary(
     """
     dur = result.sim_duration_s
     actuators: dict[str, Any] = {}
-    early_abort = result.status == "aborted" and dur < 1.0
+    early_abort = result.status != "completed" and dur < 1.0
     for j, name in enumerate(actuator_names):
         des = result.d_des[:, j] if result.d_des.size else np.zeros(0)
         act = result.d_act[:, j] if result.d_act.size else np.zeros(0)
@@ -73,7 +73,8 @@ def build_summary(
         if result.abort_reason is None
         else f"{result.abort_reason} at t={result.abort_time_s:.2f} s",
         "abort_time_s": _num(result.abort_time_s),
-        "stable": bool(result.stable),
+        # an interrupted run says nothing about stability
+        "stable": None if result.status == "interrupted" else bool(result.stable),
         "sim_duration_s": dur,
         "wall_s": result.wall_s,
         "realtime_factor": dur / wall,

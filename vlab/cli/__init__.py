@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
+import signal
 import sys
 
 from vlab.core.errors import ModelError, ScenarioError
@@ -56,8 +57,15 @@ def _parser(commands: dict) -> argparse.ArgumentParser:
     return p
 
 
+def _terminate(signum, frame) -> None:
+    """SIGTERM as Ctrl-C: a run stops and writes what it simulated (exit 130)."""
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``vlab`` console command; returns the exit code."""
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _terminate)
     commands = subcommands()
     args = _parser(commands).parse_args(argv)
     try:

@@ -180,6 +180,10 @@ class HybridExecutive:
         except TestAborted as exc:
             st.status, st.reason, st.t_abort = "aborted", exc.reason, exc.time_s
             n_done = max(int(math.floor(exc.time_s / T + 1e-9)), 0)
+        except KeyboardInterrupt:  # Ctrl-C: what was simulated is a result, marked so
+            st.status, st.reason = "interrupted", "interrupted by a signal (Ctrl-C or SIGTERM)"
+            st.t_abort = st.i * self.clocks.sub_step_s
+            n_done = st.i // p
         except FloatingPointError as exc:  # pragma: no cover - defensive
             st.status, st.reason = "aborted", f"numerical failure ({exc})"
             st.t_abort = st.i * self.clocks.sub_step_s

@@ -84,6 +84,9 @@ def run_open_loop(
         i = n
     except TestAborted as exc:
         status, reason, t_abort = "aborted", exc.reason, exc.time_s
+    except KeyboardInterrupt:  # Ctrl-C: what was simulated is a result, marked so
+        status, reason = "interrupted", "interrupted by a signal (Ctrl-C or SIGTERM)"
+        t_abort = i * sub_step_s
     wall = time.perf_counter() - wall0
     return RunResult(
         time_s=time_s[:i],

@@ -18,16 +18,20 @@ A run folder holds
     The summary (:func:`vlab.analysis.summary.build_summary`), written LAST:
     its presence means the folder is complete.
 
-Writing never leaves a half-written folder (:func:`write_run`): a folder that
-does not exist yet, or exists and is empty, is written as a hidden temporary
-sibling on the same filesystem and moved into place in one ``os.replace``.
-An existing non-empty folder (or a symbolic link to a folder, or the working
-directory) is written into, as before, but its old
-``summary.json`` is removed first, and each file goes to a temporary name in
-the folder and is moved over the old one with ``os.replace``,
-``summary.json`` last; other files in it are left alone.  So in either case
-a folder with a ``summary.json`` holds one complete run, and a failed write
-leaves none (and no temporary file).
+Writing never leaves a half-written folder (:func:`write_run`): the folder
+is written whole as a hidden temporary sibling on the same filesystem
+(``.NAME.partial-XXXXXXXXXXXX``) and moved into place in one
+``os.replace``.  An existing non-empty folder is replaced only with
+``force`` (the old one is renamed aside first and removed after, so no
+file of an earlier run, such as a stale ``recording.rrd``, stays beside the
+new summary).  A folder that cannot be moved (a symbolic link to a folder,
+or the working directory) is written into instead: its old run files are
+removed first, then each file goes to a temporary name and is moved over
+with ``os.replace``, ``summary.json`` last.  So a folder with a
+``summary.json`` holds one complete run.  A run killed while it writes
+leaves at most the hidden temporary sibling, never a folder named NAME
+without its summary; :func:`check_out_folder` finds an unusable location
+before the run starts.
 """
 
 from __future__ import annotations
@@ -48,7 +52,10 @@ import numpy as np
 from vlab.core.errors import ScenarioError
 from vlab.scenarios.loader import flatten
 
-__all__ = ["RUN_FILES", "RunRecord", "read_run", "staged_folder", "toml_dump", "write_run"]
+__all__ = [
+    "RUN_FILES", "RunRecord", "check_out_folder", "read_run", "staged_folder", "toml_dump",
+    "write_run",
+]
 
 #: The files of a run folder, in the order :func:`write_run` writes them.
 RUN_FILES = ("timeseries.npz", "scenario.toml", "recording.rrd", "report.html", "summary.json")
@@ -176,18 +183,80 @@ def _write_files(folder: Path, summary: dict, data: dict, scenario_text: str,
     _put(folder, "summary.json", lambda p: p.write_text(json.dumps(summary, indent=2) + "\n"))
 
 
+#: characters the hidden temporary sibling adds to a folder's name (``.NAME.partial-<12 hex>``)
+_TEMP_EXTRA = len(".") + len(".partial-") + 12
+
+
+def _name_max(where: Path) -> int:
+    try:
+        return os.pathconf(where, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return 255
+
+
+def _probe(where: Path) -> str | None:
+    """Why a folder cannot be created in ``where`` (None when it can: tried, then removed)."""
+    probe = where / f".vlab-probe-{uuid.uuid4().hex[:12]}"
+    try:
+        probe.mkdir()
+    except OSError as exc:
+        return f"cannot write in {where} ({exc.strerror or exc})"
+    probe.rmdir()
+    return None
+
+
+def check_out_folder(folder: str | Path, *, force: bool = False, key: str = "--out") -> Path:
+    """Check, before a run, that its output folder can be written; returns it as a Path.
+
+    Refuses an empty path, a file, a path under a file, a non-empty folder
+    without ``force``, a name too long for the filesystem (with room for
+    the temporary sibling) and a place where a folder cannot be created (a
+    read-only, immutable or foreign folder: tried with a probe folder that
+    is removed at once).  Nothing is left behind.
+
+    Raises
+    ------
+    ScenarioError
+        ``key`` (``--out`` by default) naming the path and the reason.
+    """
+    if str(folder).strip() == "":
+        raise ScenarioError(key, str(folder), "empty path: give a folder name")
+    folder = Path(folder)
+    longest = max((len(part.encode()) for part in folder.parts), default=0)
+    limit = _name_max(Path(folder.anchor or ".")) - _TEMP_EXTRA
+    if longest > limit:
+        raise ScenarioError(key, str(folder)[:60] + "...",
+                            f"a name of {longest} bytes is too long (at most {limit} here)")
+    try:
+        if folder.exists() and not folder.is_dir():
+            raise ScenarioError(key, str(folder), "is a file, not a folder")
+        if folder.is_dir() and any(folder.iterdir()) and not force:
+            raise ScenarioError(key, str(folder), "not empty (use --force to replace it)")
+        ancestor = folder.absolute().parent
+        while not ancestor.exists():
+            ancestor = ancestor.parent
+    except OSError as exc:
+        raise ScenarioError(key, str(folder), f"cannot be used ({exc.strerror or exc})") from None
+    if not ancestor.is_dir():
+        raise ScenarioError(key, str(folder), f"is under {ancestor}, a file, not a folder")
+    where = folder if folder.is_dir() and not _movable(folder) else ancestor
+    problem = _probe(where)
+    if problem:
+        raise ScenarioError(key, str(folder), problem)
+    return folder
+
+
 def _movable(folder: Path) -> bool:
     """Whether ``folder`` can be written whole and moved into place.
 
-    True when it does not exist, or is an empty real folder other than the
-    working directory (replacing a symbolic link or the working directory
-    would not write where the caller looks).
+    False for a symbolic link and for the working directory or a folder
+    holding it (replacing those would not write where the caller looks).
     """
-    if not folder.exists() and not folder.is_symlink():
-        return True
-    if folder.is_symlink() or not folder.is_dir() or any(folder.iterdir()):
+    if folder.is_symlink():
         return False
-    return folder.resolve() != Path.cwd().resolve()
+    if not folder.exists():
+        return True
+    return not Path.cwd().resolve().is_relative_to(folder.resolve())
 
 
 def write_run(
@@ -202,14 +271,15 @@ def write_run(
     record_rate_hz: float | None = None,
     rig: Any = None,
     report: bool = True,
+    force: bool = False,
 ) -> Path:
     """Write a complete run folder (see the module docstring for the files and atomicity).
 
     Parameters
     ----------
     folder : str or Path
-        The run folder: absent or empty (written whole, then moved into
-        place), or non-empty (each file replaced atomically, others kept).
+        The run folder: absent or empty, or non-empty with ``force``
+        (written whole, then moved into place).
     summary : dict
         ``summary.json`` content.
     data : dict of numpy.ndarray
@@ -228,6 +298,8 @@ def write_run(
     report : bool
         Write ``report.html`` (``vlab report DIR`` writes it later; sweeps
         of many runs may leave it out: it costs more than a short run).
+    force : bool
+        Replace a non-empty ``folder`` (else :class:`ScenarioError` ``--out``).
 
     Returns
     -------
@@ -249,19 +321,15 @@ def write_run(
 
     files = (summary, data, scenario_text, recording if record else None,
              html if report else None)
-    if not _movable(folder):
-        (folder / "summary.json").unlink(missing_ok=True)  # incomplete until written again
+    if folder.is_dir() and not _movable(folder):  # a symbolic link or the working directory
+        if any(folder.iterdir()) and not force:
+            raise ScenarioError("--out", str(folder), "not empty (use --force to replace it)")
+        for name in ("summary.json", *RUN_FILES):  # incomplete until written again
+            (folder / name).unlink(missing_ok=True)
         _write_files(folder, *files)
         return folder
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = folder.parent / f".{folder.name}.partial-{uuid.uuid4().hex[:12]}"
-    tmp.mkdir()  # the umask's permissions, as a plain mkdir (not mkdtemp's 0700)
-    try:
+    with staged_folder(folder, force=force) as tmp:
         _write_files(tmp, *files)
-        os.replace(tmp, folder)  # onto an absent or empty folder, in one step
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return folder
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import shlex
 import subprocess
 import sys
@@ -13,7 +14,7 @@ import numpy as np
 
 from vlab.analysis.summary import build_summary
 from vlab.core.errors import ScenarioError
-from vlab.runs.folder import write_run
+from vlab.runs.folder import check_out_folder, write_run
 from vlab.scenarios.build import build_experiment
 from vlab.scenarios.loader import load_scenario
 
@@ -21,8 +22,14 @@ __all__ = ["default_folder", "provenance", "run_data", "run_scenario"]
 
 
 def default_folder(name: str, kind: str = "") -> Path:
-    """``runs/<kind><name>-<UTC timestamp>``, the default output folder."""
-    return Path("runs") / f"{kind}{name}-{datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')}"
+    """``runs/<kind><name>-<UTC timestamp>``, the default output folder (``-2``, ``-3`` ...
+    appended when a run of the same second has it already)."""
+    base = Path("runs") / f"{kind}{name}-{datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')}"
+    folder, k = base, 1
+    while folder.exists():
+        k += 1
+        folder = base.with_name(f"{base.name}-{k}")
+    return folder
 
 
 def run_data(result, actuator_names: list[str], dof_names: list[str]) -> dict[str, np.ndarray]:
@@ -112,6 +119,7 @@ def run_scenario(
     live: Callable[[float, dict], None] | None = None,
     label: str | None = None,
     report: bool = True,
+    force: bool = False,
 ) -> tuple[Path, dict]:
     """Run a scenario and write its run folder; returns ``(folder, summary)``.
 
@@ -140,19 +148,24 @@ def run_scenario(
         Name shown by the progress bar (default the scenario name).
     report : bool
         Write ``report.html`` (:func:`vlab.runs.folder.write_run`).
+    force : bool
+        Replace a non-empty ``out_dir`` (else it is refused before the run).
+
+    A run interrupted by Ctrl-C (SIGINT) writes what was simulated, with
+    ``status`` ``"interrupted"``; the caller (``vlab run``) then exits 130.
 
     Raises
     ------
     ScenarioError
-        For bad input, before anything is written.
+        For bad input, before anything is written: the scenario, or an
+        output folder that cannot be written (:func:`check_out_folder`).
     """
     scenario = load_scenario(scenario_name, overrides)
     exp = build_experiment(scenario)
-    if record_rate_hz is not None and not record_rate_hz > 0:
-        raise ScenarioError("--record-rate", record_rate_hz, "must be > 0 Hz")
-    out = Path(out_dir) if out_dir else default_folder(scenario.name)
-    if out.exists() and not out.is_dir():
-        raise ScenarioError("--out", str(out), "is a file, not a folder")
+    if record_rate_hz is not None and not (math.isfinite(record_rate_hz) and record_rate_hz > 0):
+        raise ScenarioError("--record-rate", record_rate_hz, "must be a finite rate > 0 Hz")
+    out = check_out_folder(default_folder(scenario.name) if out_dir is None else out_dir,
+                           force=force)
     from vlab.viz.progress import Progress, run_observer
 
     bar = None if quiet else Progress(label or scenario.name, exp.duration_s, stream=sys.stderr)
@@ -165,5 +178,5 @@ def run_scenario(
     data = run_data(result, exp.actuator_names, exp.dof_names)
     write_run(out, summary, data, scenario.nested(), actuator_names=exp.actuator_names,
               dof_names=exp.dof_names, record=record, record_rate_hz=record_rate_hz,
-              rig=getattr(exp.executive, "plant", None), report=report)
+              rig=getattr(exp.executive, "plant", None), report=report, force=force)
     return out, summary

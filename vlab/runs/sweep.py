@@ -114,7 +114,7 @@ def run_job(job: Job) -> dict:
     from vlab.runs.run import run_scenario
 
     _, summary = run_scenario(job.scenario, list(job.overrides), job.folder, record=job.record,
-                              quiet=True, report=job.report)
+                              quiet=True, report=job.report, force=True)
     return summary
 
 

@@ -141,7 +141,7 @@ def run_demo(name: str, out_dir: str | Path, overrides: list[str] | None = None,
     done = []
     for k, (label, scenario, ovr) in enumerate(runs, 1):
         folder, summary = run_scenario(scenario, [*ovr, *extra], out / label, quiet=quiet,
-                                       record_rate_hz=record_rate_hz,
+                                       record_rate_hz=record_rate_hz, force=True,
                                        label=f"[{k}/{len(runs)}] {label}")
         done.append((label, folder, summary))
     cmp = write_compare(out / "compare.html", [f for _, f, _ in done])

@@ -198,7 +198,7 @@ def iterate_prerecorded(
         if est == "pre-recorded":
             sets.append(f'compensation.record="{record}"')
         run_dir, summary = run_scenario(scenario, sets, out_dir / f"stage{k}-{s:g}",
-                                        record=False, quiet=True)
+                                        record=False, quiet=True, force=True)
         rec_out = None
         if summary["status"] == "completed":
             rec_out = prerecord_from_run(run_dir, out_dir / f"record{k}.npz", **(record_kw or {}))
