@@ -1,6 +1,7 @@
 """report.html is self-contained and shows the run's numbers; vlab report / vlab compare."""
 
 import base64
+import html
 import json
 import re
 import struct
@@ -53,7 +54,7 @@ def test_report_is_self_contained_with_its_figures(mdof_run):
         assert f"<figcaption>{caption}</figcaption>" in page
     summary = json.loads((mdof_run / "summary.json").read_text())
     crit = summary["actuators"]["act2"]["rms_crit"]
-    assert f"<td>actuators.act2.rms_crit</td><td>{crit:.6g}</td>" in page
+    assert f"<td>actuators.act2.rms_crit</td><td>{crit:.4g}</td>" in page
 
 
 def test_synchronisation_plots_are_those_of_figure_5_4(mdof_run):
@@ -81,8 +82,18 @@ def test_aborted_run_shows_the_reason_and_the_last_seconds(abort_run):
     summary = json.loads((abort_run / "summary.json").read_text())
     assert summary["status"] == "aborted"
     page = (abort_run / "report.html").read_text()
-    assert f"Test aborted: {summary['abort_reason']}" in page
-    assert page.index("last seconds before the abort") < page.index("<h2>Summary</h2>")
+    # the reason without its own " at t=0.24 s": the banner states the time
+    reason = summary["abort_reason"].rsplit(" at t=", 1)[0]
+    assert "stroke limit" in reason
+    assert (f'<div class="verdict bad">aborted at t = {summary["abort_time_s"]:.4g} s: '
+            f"{html.escape(reason)}<small>") in page
+    assert page.index("verdict bad") < page.index("last seconds before the abort") < page.index(
+        "<h2>Full summary</h2>")
+    # the criteria are not computed on a run aborted before 1 s: "-" and why
+    assert summary["actuators"]["act2"]["rms_crit"] is None
+    assert ('<tr><th>rms error criterion</th><td class="num">-</td>' in page
+            and "Not computed (-) when the run stopped before 1 s." in page)
+    assert not re.search(r"\d\.\d{10,}", page)
     assert len(_images(page)) >= 5
 
 
@@ -101,8 +112,9 @@ def test_vlab_compare_puts_metrics_side_by_side(mdof_run, abort_run, tmp_path):
     assert all(s.startswith("data:") for s in _SRC.findall(page))
     peak = [json.loads((d / "summary.json").read_text())["actuators"]["act2"]["peak_force_N"]
             for d in (mdof_run, abort_run)]
-    assert (f"<tr><td>actuators.act2.peak_force_N</td><td>{peak[0]:.6g}</td>"
-            f"<td>{peak[1]:.6g}</td></tr>") in page
+    assert (f"<tr><td>actuators.act2.peak_force_N</td><td>{peak[0]:.4g}</td>"
+            f"<td>{peak[1]:.4g}</td></tr>") in page
+    assert not re.search(r"\d\.\d{10,}", page)  # 4 significant digits, as on the run report
     assert "<tr><td>status</td><td>completed</td><td>aborted</td></tr>" in page
     assert f"<th>{mdof_run.name}</th><th>{abort_run.name}</th>" in page
     assert len(_images(page)) == 4  # d_act, sync error, energy, spectrum

@@ -1,20 +1,35 @@
 """Outputs of the column discrepancy workflow: ``model.toml`` and ``report.html``.
 
 Rendered in memory (the caller writes them); the report is self-contained
-(matplotlib figures as base64 PNG, :func:`vlab.discrepancy.report._png`).
+(matplotlib figures as base64 PNG, :func:`vlab.discrepancy.report._png`), with
+units on every axis, numbers to 4 significant digits
+(:func:`vlab.discrepancy.report.sig`) and a sentence on how the final gap
+compares with the noise level the workflow estimated
+(:func:`vlab.discrepancy.report.gap_sentence`).  The model file is written by
+the shared :func:`vlab.discrepancy.report.scenario_toml`.
 """
 
 from __future__ import annotations
 
 import html
-import json
 from pathlib import Path
 
 import numpy as np
 
+from vlab.core.reference import REFERENCE_SHORT
 from vlab.discrepancy.column_twin import COMPARED, RIG_KEYS
 from vlab.discrepancy.data import Measured
-from vlab.discrepancy.report import _png, scenario_toml
+from vlab.discrepancy.report import (
+    NO_ROUND,
+    STYLE,
+    _png,
+    footer,
+    gap_sentence,
+    noise_rows,
+    params_text,
+    scenario_toml,
+    sig,
+)
 from vlab.discrepancy.twin import SENSOR_EFFECTS
 
 __all__ = ["model_toml", "render_report"]
@@ -55,9 +70,9 @@ def render_report(meas: Measured, result) -> str:
                 label="residual, nominal twin")
         ax.plot(meas.t_s, meas.channels[c] - result.sim_after[c], "b", lw=0.5,
                 label="residual, updated twin")
-        ax.set_ylabel(f"{c} (N)", fontsize=7)
+        ax.set_ylabel(f"{c} residual (N)", fontsize=7)
     axes[0].legend(fontsize=7, loc="upper left")
-    axes[-1].set_xlabel("t (s)")
+    axes[-1].set_xlabel("time t (s)")
     figs.append(("Load-cell residuals", _png(fig)))
     x1, x2 = meas.channels["act1_disp"], meas.channels["act2_disp"]
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
@@ -71,29 +86,29 @@ def render_report(meas: Measured, result) -> str:
         ax.set_xlabel(f"storey {s + 1} drift (mm)")
         ax.set_ylabel("storey shear (kN)")
     axes[0].legend(fontsize=7)
-    figs.append(("Storey shear vs drift (Figure 7.8)", _png(fig)))
+    figs.append((f"Storey shear vs drift (Figure 7.8 of {REFERENCE_SHORT})", _png(fig)))
     f = result.findings()
     def cg(sim, c):
         return float(np.sqrt(np.mean((meas.channels[c] - sim[c]) ** 2)) / result.noise[c])
 
-    chan_rows = "".join(
-        f"<tr><td>{c}</td><td>{result.noise[c]:.3g}</td><td>{cg(result.sim_before, c):.2f}"
-        f"</td><td>{cg(result.sim_after, c):.2f}</td></tr>" for c in COMPARED)
+    chan_rows = noise_rows(result.noise, {c: cg(result.sim_before, c) for c in COMPARED},
+                           {c: cg(result.sim_after, c) for c in COMPARED})
     ev = []
     for i, rnd in enumerate(result.rounds, start=1):
         scr = "".join(f"<tr><td>{d['effect']}</td><td>{d['where']}</td>"
-                      f"<td>{d['reduction']:.3f}</td></tr>" for d in rnd.screened)
+                      f"<td class='num'>{sig(d['reduction'])}</td></tr>" for d in rnd.screened)
         tried = "".join(
             f"<tr><td>{' + '.join(e['effect'] for e in d['effects'])}</td>"
             f"<td>{' + '.join(e['where'] for e in d['effects'])}</td>"
-            f"<td>{html.escape(json.dumps([e['parameters'] for e in d['effects']]))}</td>"
-            f"<td>{d['gap_val']:.3f}</td><td>{d['criterion_change']:.1f}</td></tr>"
+            f"<td>{html.escape('; '.join(params_text(e['parameters']) for e in d['effects']))}"
+            f"</td><td class='num'>{sig(d['gap_val'])}</td>"
+            f"<td class='num'>{sig(d['criterion_change'])}</td></tr>"
             for d in rnd.tried[:12])
         ch = rnd.chosen
         chosen = ("none (stop)" if ch is None else
                   f"<b>{ch.effect}</b> at <b>{ch.where}</b> "
-                  f"{html.escape(json.dumps(ch.as_dict()['parameters']))}, gap "
-                  f"{rnd.gap_before:.3f} &rarr; {rnd.gap_after:.3f}")
+                  f"({html.escape(params_text(ch.as_dict()['parameters']))}), gap "
+                  f"{sig(rnd.gap_before)} &rarr; {sig(rnd.gap_after)}")
         amb = rnd.indistinguishable_from
         if amb:
             chosen += f" (indistinguishable from {html.escape(', '.join(amb))})"
@@ -103,12 +118,10 @@ def render_report(meas: Measured, result) -> str:
                   f"<th>held-back gap</th><th>&Delta;J</th></tr>{tried}</table>")
     body = "".join(f"<h2>{t}</h2>{img}" for t, img in figs)
     return ("<!doctype html><html><head><meta charset='utf-8'><title>vlab discrepancy "
-            "(column)</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
-            "table{border-collapse:collapse;margin:6px 0}td,th{border:1px solid #ccc;"
-            "padding:2px 6px;font-size:12px}</style></head><body>"
+            f"(column)</title><style>{STYLE}</style></head><body>"
             f"<h1>Model discrepancy, column rig: {html.escape(Path(meas.source).name)}</h1>"
-            f"<p>gap {f['gap_before']:.3f} &rarr; {f['gap_after']:.3f} "
-            f"({html.escape(f['conclusion'])}); 1 is the sensor-noise level.</p>"
-            "<table><tr><th>channel</th><th>noise RMS (N)</th><th>gap before</th>"
-            f"<th>gap after</th></tr>{chan_rows}</table>{body}<h2>Evidence per round</h2>"
-            f"{''.join(ev)}</body></html>")
+            f"<p>gap {sig(f['gap_before'])} &rarr; {sig(f['gap_after'])} "
+            f"({html.escape(f['conclusion'])}); the gap is the RMS over the load cells of "
+            f"rms(residual)/noise. {html.escape(gap_sentence(f))}</p>"
+            f"{chan_rows}{body}<h2>Evidence per round</h2>"
+            f"{''.join(ev) or NO_ROUND}{footer()}</body></html>")

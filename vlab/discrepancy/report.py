@@ -2,7 +2,13 @@
 
 Everything is rendered in memory first and written only at the end, so a
 failure never leaves half a result folder.  The HTML report is
-self-contained (matplotlib figures embedded as base64 PNG).
+self-contained (matplotlib figures embedded as base64 PNG, every axis with
+its unit); its numbers are printed to 4 significant digits (:func:`sig`),
+and it says how the final gap compares with the noise level the workflow
+estimated from the record.  ``model.toml`` keeps every value at full
+precision (it is loaded again); only its closing comment is rounded.
+This module also writes the model files of the other twins
+(:func:`scenario_toml` is shared by the rig, actuator and column twins).
 """
 
 from __future__ import annotations
@@ -15,11 +21,100 @@ from pathlib import Path
 
 import numpy as np
 
-from vlab.discrepancy.data import Measured
+from vlab.core.reference import REFERENCE_CITATION
+from vlab.discrepancy.data import OUTPUTS, Measured
 from vlab.discrepancy.twin import RIG_KEYS, SENSOR_EFFECTS, Twin
 from vlab.discrepancy.workflow import Result
 
-__all__ = ["model_toml", "render_report", "scenario_toml", "write_outputs", "write_texts"]
+__all__ = ["NO_ROUND", "SIG_DIGITS", "STYLE", "channel_unit", "footer", "gap_sentence",
+           "model_toml", "noise_rows", "params_text", "render_report", "scenario_toml", "sig",
+           "write_outputs", "write_texts"]
+
+#: significant digits of the numbers in the report and the model file's comments
+SIG_DIGITS = 4
+
+
+def sig(x, digits: int = SIG_DIGITS) -> str:
+    """``x`` to ``digits`` significant digits (``19.99``, ``0.002412``, ``1.25e+04``).
+
+    Parameters
+    ----------
+    x : float
+    digits : int
+
+    Returns
+    -------
+    str
+    """
+    x = float(x)
+    if not np.isfinite(x):
+        return str(x)
+    return f"{x:.{digits}g}"
+
+
+def params_text(params: dict) -> str:
+    """Effect parameters as ``"fc_N = 19.99, gain = 0.7225"`` (4 significant digits).
+
+    Parameters
+    ----------
+    params : dict
+        ``{name: value}`` (names carry their unit, e.g. ``fc_N``, ``delay_s``).
+
+    Returns
+    -------
+    str
+    """
+    return ", ".join(f"{k} = {sig(v)}" for k, v in params.items())
+
+
+def channel_unit(name: str) -> tuple[str, float]:
+    """Display unit of a measured channel and the scale from its SI value.
+
+    Parameters
+    ----------
+    name : str
+        Channel (``act1_force``, ``c2_disp``, ``c1_acc``, ``act1_com``).
+
+    Returns
+    -------
+    (str, float)
+        ``("N", 1)``, ``("mm", 1e3)``, ``("m/s²", 1)``; ``("-", 1)`` when unknown.
+    """
+    unit = OUTPUTS.get(name)
+    if unit is None:
+        unit = next((u for suf, u in (("_force", "N"), ("_disp", "m"), ("_com", "m"),
+                                      ("_acc", "m/s^2")) if name.endswith(suf)), "-")
+    return {"m": ("mm", 1e3), "m/s^2": ("m/s²", 1.0)}.get(unit, (unit, 1.0))
+
+
+def gap_sentence(findings: dict) -> str:
+    """How the final gap compares with the noise level the workflow estimated.
+
+    The gap is normalised by the per-channel noise RMS the workflow estimated
+    from the record (``findings["noise"]``), so it reads directly as a
+    multiple of that noise level.  Empty when the findings hold no noise
+    estimate (nothing is said about noise then).
+
+    Parameters
+    ----------
+    findings : dict
+        ``findings.json`` content (``gap_before``, ``gap_after``, ``noise``).
+
+    Returns
+    -------
+    str
+        Plain text (escape it for HTML).
+    """
+    noise = findings.get("noise")
+    g = findings.get("gap_after")
+    if not noise or g is None or not np.isfinite(g):
+        return ""
+    before = findings.get("gap_before")
+    was = (f" (before the update: {sig(before)} times)"
+           if before is not None and findings.get("effects") else "")
+    return (f"The final gap is {sig(g)} times the noise level the workflow estimated from "
+            f"the record{was}; the noise RMS of each of the {len(noise)} channels is in the "
+            "table, and a gap of 1 means a residual as large as that noise.")
 
 
 def _toml_value(v) -> str:
@@ -58,7 +153,7 @@ def scenario_toml(values: dict, scenario_values: dict, n_found: int, effects: li
         lines.append(f"\n[{head}]")
         lines += [f"{k} = {_toml_value(v)}" for k, v in tables[head].items()]
     lines.append("\n# effects: " + "; ".join(
-        f"{e.effect} at {e.where} {e.as_dict()['parameters']}" for e in effects))
+        f"{e.effect} at {e.where} ({params_text(e.as_dict()['parameters'])})" for e in effects))
     return "\n".join(lines) + "\n"
 
 
@@ -104,6 +199,59 @@ def _png(fig) -> str:
     return "<img src='data:image/png;base64," + base64.b64encode(buf.getvalue()).decode() + "'>"
 
 
+#: the report's style sheet (shared with :mod:`vlab.discrepancy.column_report`)
+STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:0 1em}"
+         "img{max-width:100%}table{border-collapse:collapse;margin:6px 0;max-width:100%}"
+         "td,th{border:1px solid #ccc;padding:2px 6px;font-size:12px;overflow-wrap:anywhere}"
+         "td.num{text-align:right}.note{color:#555;font-size:90%}"
+         "footer{margin:2em 0 1em;color:#555;font-size:90%;border-top:1px solid #ddd}")
+
+
+#: the evidence section of a workflow that stopped before its first round
+NO_ROUND = ("<p class='note'>No round: the nominal twin's gap was already at or below the "
+            "workflow's stopping level (noise_gap), or no effect was allowed (--max-effects 0); "
+            "nothing was screened or fitted.</p>")
+
+
+def footer() -> str:
+    """The footer naming the reference thesis (figures and sections are numbered by it).
+
+    Returns
+    -------
+    str
+        A ``<footer>`` element.
+    """
+    return ("<footer>Equations, figures and sections refer to "
+            f"{html.escape(REFERENCE_CITATION)}.</footer>")
+
+
+def noise_rows(noise: dict, before: dict, after: dict) -> str:
+    """The per-channel table: channel, unit, noise RMS, gap before and after.
+
+    Parameters
+    ----------
+    noise : dict
+        Noise RMS per channel, SI (shown in :func:`channel_unit`'s display unit).
+    before, after : dict
+        Per-channel gap (rms(residual) / noise) of the nominal and the updated twin;
+        the rows follow ``before``'s channels.
+
+    Returns
+    -------
+    str
+        A ``<table>``, numbers to 4 significant digits.
+    """
+    rows = []
+    for c in before:
+        unit, scale = channel_unit(c)
+        rows.append(f"<tr><td>{html.escape(c)}</td><td>{html.escape(unit)}</td>"
+                    f"<td class='num'>{sig(noise[c] * scale)}</td>"
+                    f"<td class='num'>{sig(before[c])}</td><td class='num'>{sig(after[c])}</td>"
+                    "</tr>")
+    return ("<table><tr><th>channel</th><th>unit</th><th>noise RMS</th><th>gap before</th>"
+            f"<th>gap after</th></tr>{''.join(rows)}</table>")
+
+
 def render_report(meas: Measured, result: Result) -> str:
     """Self-contained HTML: before/after overlays, residual maps, evidence per effect."""
     import matplotlib
@@ -113,14 +261,17 @@ def render_report(meas: Measured, result: Result) -> str:
 
     chans = list(result.sim_before)
     figs = []
-    fig, axes = plt.subplots(len(chans), 1, figsize=(10, 1.6 * len(chans)), sharex=True)
+    fig, axes = plt.subplots(len(chans), 1, figsize=(10, 1.6 * len(chans)), sharex=True,
+                             squeeze=False)
+    axes = axes[:, 0]
     for ax, c in zip(axes, chans, strict=True):
-        ax.plot(meas.t_s, meas.channels[c], "k", lw=0.6, label="measured")
-        ax.plot(meas.t_s, result.sim_before[c], "r", lw=0.5, alpha=0.7, label="nominal twin")
-        ax.plot(meas.t_s, result.sim_after[c], "b--", lw=0.5, label="updated twin")
-        ax.set_ylabel(c, fontsize=7)
+        unit, k = channel_unit(c)
+        ax.plot(meas.t_s, meas.channels[c] * k, "k", lw=0.6, label="measured")
+        ax.plot(meas.t_s, result.sim_before[c] * k, "r", lw=0.5, alpha=0.7, label="nominal twin")
+        ax.plot(meas.t_s, result.sim_after[c] * k, "b--", lw=0.5, label="updated twin")
+        ax.set_ylabel(f"{c} ({unit})", fontsize=7)
     axes[0].legend(fontsize=7, loc="upper left")
-    axes[-1].set_xlabel("t (s)")
+    axes[-1].set_xlabel("time t (s)")
     figs.append(("Before/after overlays", _png(fig)))
     fig, axes = plt.subplots(1, 2, figsize=(11, 3), sharey=True)
     for ax, key, title in ((axes[0], "time", "nominal"), (axes[1], "time_after", "updated")):
@@ -129,8 +280,9 @@ def render_report(meas: Measured, result: Result) -> str:
                            vmin=-0.5, vmax=3, shading="nearest")
         ax.set_yticks(np.arange(len(names)), names, fontsize=7)
         ax.set_title(f"log10 residual / noise, {title} twin", fontsize=8)
-        ax.set_xlabel("t (s)")
-    fig.colorbar(im, ax=axes)
+        ax.set_xlabel("time t (s)")
+    axes[0].set_ylabel("channel")
+    fig.colorbar(im, ax=axes, label="log10(RMS residual / noise RMS) (-)")
     figs.append(("Residual map in time", _png(fig)))
     fig, ax = plt.subplots(figsize=(8, 3))
     bands, names, m = result.maps["frequency"]
@@ -140,51 +292,48 @@ def render_report(meas: Measured, result: Result) -> str:
         ax.semilogy(x, m[i], "-o", ms=3, label=c)
         ax.semilogy(x, m2[i], ":", color=ax.lines[-1].get_color())
     ax.set_xticks(x, [f"{bands[i]:g}-{bands[i + 1]:g}" for i in x], fontsize=7)
-    ax.set_xlabel("band (Hz)")
-    ax.set_ylabel("residual PSD / noise floor")
+    ax.set_xlabel("frequency band (Hz)")
+    ax.set_ylabel("residual PSD / noise floor (-)")
     ax.legend(fontsize=6, ncol=4)
     figs.append(("Residual map in frequency (solid nominal, dotted updated)", _png(fig)))
     f = result.findings()
-    rows = "".join(f"<tr><td>{html.escape(k)}</td><td>{v:.2f}</td></tr>"
+    rows = "".join(f"<tr><td>{html.escape(k)}</td><td class='num'>{sig(v)}</td></tr>"
                    for k, v in result.maps["state"].items() if np.isfinite(v))
-    chan_rows = "".join(
-        f"<tr><td>{c}</td><td>{result.noise[c]:.3g}</td><td>{result.maps['channels_before'][c]:.2f}"
-        f"</td><td>{result.maps['channels_after'][c]:.2f}</td></tr>" for c in chans)
+    chan_rows = noise_rows(result.noise, result.maps["channels_before"],
+                           result.maps["channels_after"])
     ev = []
     for i, rnd in enumerate(result.rounds, start=1):
         scr = "".join(
             f"<tr><td>{d['candidate'].effect}</td><td>{d['candidate'].where}</td>"
-            f"<td>{d['reduction']:.3f}</td></tr>" for d in rnd.screened)
+            f"<td class='num'>{sig(d['reduction'])}</td></tr>" for d in rnd.screened)
         tried = "".join(
             f"<tr><td>{' + '.join(e['effect'] for e in d['effects'])}</td>"
             f"<td>{' + '.join(e['where'] for e in d['effects'])}</td>"
-            f"<td>{html.escape(json.dumps([e['parameters'] for e in d['effects']]))}</td>"
-            f"<td>{d.get('gap_val', d.get('rejected_full_gap', float('nan'))):.3f}</td>"
-            f"<td>{d.get('criterion_change', float('nan')):.1f}</td></tr>"
+            f"<td>{html.escape('; '.join(params_text(e['parameters']) for e in d['effects']))}"
+            f"</td><td class='num'>"
+            f"{sig(d.get('gap_val', d.get('rejected_full_gap', float('nan'))))}</td>"
+            f"<td class='num'>{sig(d.get('criterion_change', float('nan')))}</td></tr>"
             for d in rnd.tried[:10])
         chosen = ("none (stop)" if rnd.chosen is None else
                   f"<b>{rnd.chosen.effect}</b> at <b>{rnd.chosen.where}</b> "
-                  f"{html.escape(json.dumps(rnd.chosen.as_dict()['parameters']))}, "
-                  f"gap {rnd.gap_before:.3f} &rarr; {rnd.gap_after:.3f}")
+                  f"({html.escape(params_text(rnd.chosen.as_dict()['parameters']))}), "
+                  f"gap {sig(rnd.gap_before)} &rarr; {sig(rnd.gap_after)}")
         ev.append(f"<h3>Round {i} (fit window {rnd.window_s[0]:.1f}-{rnd.window_s[1]:.1f} s)"
                   f"</h3><p>Chosen: {chosen}</p><table><tr><th>screened effect</th>"
-                  f"<th>where</th><th>missing-force energy explained</th></tr>{scr}</table>"
-                  f"<table><tr><th>fitted effect</th><th>where</th><th>parameters</th>"
+                  f"<th>where</th><th>missing-force energy explained (fraction)</th></tr>{scr}"
+                  f"</table><table><tr><th>fitted effect</th><th>where</th><th>parameters</th>"
                   f"<th>held-back gap</th><th>criterion change &Delta;J</th></tr>{tried}</table>")
     body = "".join(f"<h2>{t}</h2>{img}" for t, img in figs)
     return (f"<!doctype html><html><head><meta charset='utf-8'><title>vlab discrepancy</title>"
-            "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
-            "table{border-collapse:collapse;margin:6px 0}td,th{border:1px solid #ccc;"
-            "padding:2px 6px;font-size:12px}</style></head><body>"
+            f"<style>{STYLE}</style></head><body>"
             f"<h1>Model discrepancy: {html.escape(Path(meas.source).name)}</h1>"
-            f"<p>gap {f['gap_before']:.3f} &rarr; {f['gap_after']:.3f} "
+            f"<p>gap {sig(f['gap_before'])} &rarr; {sig(f['gap_after'])} "
             f"({html.escape(f['conclusion'])}). The gap is the RMS over channels of "
-            "rms(residual)/noise; 1 is the sensor-noise level.</p>"
-            "<table><tr><th>channel</th><th>noise RMS</th><th>before</th><th>after</th></tr>"
-            f"{chan_rows}</table>"
+            f"rms(residual)/noise. {html.escape(gap_sentence(f))}</p>"
+            f"{chan_rows}"
             "<h2>Residual by state (mean residual&sup2; in the state / overall)</h2>"
-            f"<table>{rows}</table>{body}<h2>Evidence per round</h2>{''.join(ev)}"
-            "</body></html>")
+            f"<table>{rows}</table>{body}<h2>Evidence per round</h2>{''.join(ev) or NO_ROUND}"
+            f"{footer()}</body></html>")
 
 
 def write_outputs(out_dir: str | Path, meas: Measured, result: Result,

@@ -13,7 +13,9 @@ Each function takes ``timeseries.npz`` content and returns a list of
 * :func:`spectrum_figures` -- amplitude spectra of the interface response
   against the reference (Figures 6.7 and 6.10).
 * :func:`estimate_figures` -- delay and amplitude-factor histories
-  (Figure 5.9) and task CPU time, when the run has them.
+  (Figure 5.9) and task CPU time, when the run has them; a channel that is
+  constant throughout is left out (:func:`constant_channels` names them, so
+  the report can say why).
 * :func:`loop_figures` -- force-displacement loops (Figure 7.8).
 * :func:`abort_figures` -- the last seconds before an abort.
 """
@@ -38,6 +40,9 @@ __all__ = [
     "amplitude_spectrum",
     "auto_fmax_hz",
     "estimate_figures",
+    "constant_channels",
+    "ESTIMATE_LABELS",
+    "TASK_LABELS",
     "loop_figures",
     "abort_figures",
 ]
@@ -62,7 +67,8 @@ def sync_figures(data, actuator_names) -> list[tuple[str, plt.Figure]]:
     out = []
     for j, name in enumerate(actuator_names):
         d_des, d_com, d_act = thin(*(_mm(data[k])[:, j] for k in ("d_des", "d_com", "d_act")))
-        fig, axes = plt.subplots(1, 3, figsize=(12, 4))
+        # constrained layout: the equal-aspect panels keep their labels inside the figure
+        fig, axes = plt.subplots(1, 3, figsize=(12, 4.4), layout="constrained")
         for ax, (x, y, xl, yl) in zip(axes, (
             (d_com, d_act, "actuator command d_com (mm)", "actual output d_act (mm)"),
             (d_des, d_com, "desired output d_des (mm)", "actuator command d_com (mm)"),
@@ -195,12 +201,49 @@ def auto_fmax_hz(data) -> float:
     return float(min(max(2.0 * above.max(), 5.0), f[-1])) if above.size else 50.0
 
 
+#: estimate channel -> (axis label with unit, scale to that unit)
+ESTIMATE_LABELS = {"delay_estimate_s": ("delay estimate (ms)", 1e3),
+                   "amplitude_estimate": ("amplitude factor A (-)", 1.0)}
+#: task channel -> axis label with unit
+TASK_LABELS = {"main_cpu_us": "main-step CPU time (µs)", "sub_cpu_us": "sub-step CPU time (µs)",
+               "turnaround_us": "turnaround (µs)",
+               "extrapolated": "extrapolated sub-steps (count)"}
+
+
+def constant_channels(data) -> dict[str, float]:
+    """Estimate and task channels present but constant throughout: ``{key: value}``.
+
+    Parameters
+    ----------
+    data : dict
+        ``timeseries.npz`` content.
+
+    Returns
+    -------
+    dict
+        Channel -> its constant value in the unit of its axis label
+        (:data:`ESTIMATE_LABELS`, :data:`TASK_LABELS`: the delay estimate in
+        ms); :func:`estimate_figures` leaves these panels out.
+    """
+    out = {}
+    for key in (*ESTIMATE_LABELS, *TASK_LABELS):
+        if key not in data or (key in TASK_LABELS and time_base(data, key) is None):
+            continue
+        a = np.asarray(data[key], float)
+        if a.size and np.all(np.isfinite(a)) and np.ptp(a) == 0:
+            out[key] = float(a.flat[0]) * ESTIMATE_LABELS.get(key, ("", 1.0))[1]
+    return out
+
+
 def estimate_figures(data, actuator_names) -> list[tuple[str, plt.Figure]]:
-    """Delay / amplitude-factor histories (Figure 5.9) and task CPU time, when present."""
+    """Delay / amplitude-factor histories (Figure 5.9) and task CPU time, when present.
+
+    Channels constant throughout (:func:`constant_channels`) are left out,
+    and a figure with no channel left is not drawn.
+    """
     out = []
-    panels = [(k, lab, s) for k, lab, s in (
-        ("delay_estimate_s", "delay estimate (ms)", 1e3),
-        ("amplitude_estimate", "amplitude factor A (-)", 1.0)) if k in data]
+    flat = constant_channels(data)
+    panels = [(k, *ESTIMATE_LABELS[k]) for k in ESTIMATE_LABELS if k in data and k not in flat]
     if panels:
         fig, axes = plt.subplots(len(panels), 1, figsize=(10, 3 * len(panels)), sharex=True,
                                  squeeze=False)
@@ -215,16 +258,17 @@ def estimate_figures(data, actuator_names) -> list[tuple[str, plt.Figure]]:
         axes[-1, 0].set_xlabel("experiment time (s)")
         fig.suptitle("delay and amplitude-factor estimates (Figure 5.9)")
         out.append(("delay and amplitude-factor estimates", fig))
-    tasks = [k for k in ("main_cpu_us", "sub_cpu_us", "turnaround_us", "extrapolated") if k in data
+    tasks = [k for k in TASK_LABELS if k in data and k not in flat
              and time_base(data, k) is not None]
     if tasks:
         fig, axes = plt.subplots(len(tasks), 1, figsize=(10, 2.4 * len(tasks)), sharex=True,
                                  squeeze=False)
         for ax, key in zip(axes[:, 0], tasks, strict=True):
             ax.plot(*thin(time_base(data, key), np.asarray(data[key], float)), lw=0.7)
-            ax.set_ylabel(key.replace("_us", " (us)"))
+            ax.set_ylabel(TASK_LABELS[key], fontsize=8)
         axes[-1, 0].set_xlabel("experiment time (s)")
-        fig.suptitle("task CPU time and extrapolated sub-steps")
+        fig.suptitle("task CPU time" + (" and extrapolated sub-steps" if "extrapolated" in tasks
+                                        else ""))
         out.append(("task timing", fig))
     return out
 

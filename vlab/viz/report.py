@@ -4,13 +4,19 @@ Every figure is an embedded PNG (``data:image/png;base64``); the page has
 no script, stylesheet or image outside itself, so a run folder can be
 copied or mailed as it is.
 
-* :func:`write_report` -- one run: summary table, the synchronisation plots
-  of Figure 5.4, time histories, spectra, estimate histories, loops and,
-  for an aborted run, the last seconds before the abort with its reason.
+* :func:`write_report` -- one run as a test sheet a lab can sign off: the
+  verdict banner, the headline numbers with units and meanings, the test
+  set-up echoed from the scenario and the provenance
+  (:mod:`vlab.viz.report_sheet`), then the synchronisation plots of
+  Figure 5.4, time histories, spectra, estimate histories, loops and, for
+  an aborted run, the last seconds before the abort; the full summary
+  last, collapsed.
 * :func:`write_overlay` -- several runs overlaid, metric table side by side.
 
 Both take run data in memory; reading run folders is the run-folder
 layer's (:func:`vlab.runs.report_run_dir`, :func:`vlab.runs.write_compare`).
+Computed numbers are printed to 4 significant digits
+(:func:`vlab.viz.report_sheet.fmt_value`).
 """
 
 from __future__ import annotations
@@ -18,52 +24,48 @@ from __future__ import annotations
 import base64
 import html
 import io
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from vlab.core import ScenarioError
+from vlab.core.reference import REFERENCE_SHORT
 from vlab.viz import figures as fg
+from vlab.viz.report_sheet import (
+    SHEET_STYLE,
+    flatten,
+    fmt_num,
+    fmt_value,
+    footer_html,
+    headline_html,
+    provenance_html,
+    setup_html,
+    verdict_html,
+)
 
 plt = fg.plt
 
 __all__ = ["write_report", "write_overlay", "flatten"]
 
 _STYLE = """body{font-family:sans-serif;max-width:1100px;margin:auto;padding:0 1em}
-table{border-collapse:collapse}td,th{padding:2px 8px;border-bottom:1px solid #ddd;
-text-align:left}th{background:#f3f3f3}.abort{color:#b00;font-weight:bold}
-img{max-width:100%}figure{margin:1em 0}figcaption{color:#555;font-size:90%}"""
+table{border-collapse:collapse;max-width:100%}td,th{padding:2px 8px;
+border-bottom:1px solid #ddd;text-align:left}th{background:#f3f3f3}
+img{max-width:100%}figure{margin:1em 0}figcaption{color:#555;font-size:90%}""" + SHEET_STYLE
 
 
 def _png(fig) -> str:
+    """The figure as a PNG data URI, cropped to its drawn extent (no label cut off)."""
     buf = io.BytesIO()
-    fig.tight_layout()
-    fig.savefig(buf, format="png", dpi=80)
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
+    fig.savefig(buf, format="png", dpi=80, bbox_inches="tight", pad_inches=0.15)
     plt.close(fig)
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
 
 
-def flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested dict -> ``{"a.b.c": value}``."""
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(flatten(v, f"{prefix}{k}."))
-        else:
-            out[prefix + k] = v
-    return out
-
-
 def _fmt(v: Any) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, bool) or isinstance(v, str):
-        return str(v).lower() if isinstance(v, bool) else v
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    return json.dumps(v)
+    return fmt_value(v)
 
 
 def _page(title: str, body: str) -> str:
@@ -78,8 +80,35 @@ def _figures_html(figs: list[tuple[str, Any]]) -> str:
         f"<figcaption>{html.escape(c)}</figcaption></figure>\n" for c, fig in figs)
 
 
-def _section(title: str, figs) -> str:
-    return f"<h2>{html.escape(title)}</h2>\n{_figures_html(figs)}" if figs else ""
+def _section(title: str, figs, note: str = "") -> str:
+    note_html = f"<p class=\"note\">{html.escape(note)}</p>\n" if note else ""
+    if not figs:
+        return f"<h2>{html.escape(title)}</h2>\n{note_html}" if note else ""
+    return f"<h2>{html.escape(title)}</h2>\n{_figures_html(figs)}{note_html}"
+
+
+def _cite(what: str) -> str:
+    """``"Figure 5.4"`` -> ``"Figure 5.4 of Bonnet (2006)"``."""
+    return f"{what} of {REFERENCE_SHORT}"
+
+
+def _constant_note(data, summary: dict[str, Any]) -> str:
+    """Why estimate or task panels are missing: they are constant throughout."""
+    flat = fg.constant_channels(data)
+    if not flat:
+        return ""
+    labels = {**{k: v[0] for k, v in fg.ESTIMATE_LABELS.items()}, **fg.TASK_LABELS}
+    parts = [f"{labels[k]} = {fmt_num(v)}" for k, v in flat.items()]
+    note = "Left out, constant throughout the run: " + "; ".join(parts) + "."
+    if set(flat) & set(fg.ESTIMATE_LABELS):
+        est = (summary.get("compensation") or {}).get("estimator")
+        note += (f" The estimator ({est}) did not update the estimates." if est else "")
+    cost = (summary.get("tasks") or {}).get("cost_model")
+    if set(flat) & {"turnaround_us", "extrapolated"} and cost in ("none", "zero"):
+        note += (" Turnaround and extrapolated sub-steps are zero without a measured "
+                 f"task-cost model (tasks.cost_model = {cost}): every numerical result "
+                 "arrives in time.")
+    return note
 
 
 #: the RTHS benchmark's criteria (Silva et al. 2020), unit and one-line meaning
@@ -136,24 +165,34 @@ def write_report(
     """
     path = Path(path)
     names = list(actuator_names)
-    body = ""
-    if summary.get("status") == "aborted":
+    body = verdict_html(summary)
+    body += headline_html(summary, scenario, names)
+    has_data = bool(np.size(data.get("time_s", [])))
+    if summary.get("status") in ("aborted", "interrupted") and has_data:
         reason = str(summary.get("abort_reason"))
-        body += f"<p class=\"abort\">Test aborted: {html.escape(reason)}</p>\n"
         body += _section("Before the abort", fg.abort_figures(
             data, names, summary.get("abort_time_s"), reason))
     if summary.get("benchmark"):
         body += _benchmark_table(summary["benchmark"])
+    body += setup_html(scenario)
+    body += provenance_html(summary)
+    if has_data:
+        body += _section(f"Synchronisation ({_cite('Figure 5.4')})",
+                         fg.sync_figures(data, names))
+        body += _section("Time histories", fg.history_figures(data, names))
+        body += _section(f"Spectra ({_cite('Figures 6.7 and 6.10')})",
+                         fg.spectrum_figures(data, names))
+        body += _section(f"Estimates and tasks ({_cite('Figure 5.9')}; section 6.2)",
+                         fg.estimate_figures(data, names), _constant_note(data, summary))
+        body += _section(f"Force-displacement ({_cite('Figure 7.8')})",
+                         fg.loop_figures(data, names))
     rest = {k: v for k, v in summary.items() if k != "benchmark"}
     rows = "".join(f"<tr><td>{html.escape(k)}</td><td>{html.escape(_fmt(v))}</td></tr>"
                    for k, v in flatten(rest).items())
-    body += f"<h2>Summary</h2>\n<table>{rows}</table>\n"
-    if np.size(data.get("time_s", [])):
-        body += _section("Synchronisation (Figure 5.4)", fg.sync_figures(data, names))
-        body += _section("Time histories", fg.history_figures(data, names))
-        body += _section("Spectra", fg.spectrum_figures(data, names))
-        body += _section("Estimates and tasks", fg.estimate_figures(data, names))
-        body += _section("Force-displacement", fg.loop_figures(data, names))
+    body += ("<h2>Full summary</h2>\n<details><summary>Every summary.json entry (SI unless "
+             "the key names the unit; 4 significant digits)</summary>"
+             f"<table>{rows}</table></details>\n")
+    body += footer_html()
     path.write_text(_page(f"vlab run: {summary.get('scenario')}", body))
     return path
 
@@ -195,7 +234,10 @@ def write_overlay(out: str | Path, runs: list[tuple[str, dict, list[str], dict]]
     rows = "".join(
         f"<tr><td>{html.escape(k)}</td>" + "".join(
             f"<td>{html.escape(_fmt(f.get(k)))}</td>" for f in flat) + "</tr>" for k in keys)
-    body = f"<h2>Metrics</h2>\n<table><tr><th>key</th>{head}</tr>{rows}</table>\n"
+    body = (f"<h2>Metrics</h2>\n<table><tr><th>key</th>{head}</tr>{rows}</table>\n"
+            "<p class=\"note\">summary.json of each run: SI unless the key names the unit, "
+            "4 significant digits; mean_crit and rms_crit are the error criteria of "
+            f"Eq. 5.10 of {html.escape(REFERENCE_SHORT)} (%).</p>\n")
     figs = [f for f in (
         _overlay(runs, "actual output d_act", "d_act (mm)",
                  lambda d, j: (d["time_s"], np.asarray(d["d_act"], float)[:, j] * 1e3)),
@@ -221,7 +263,7 @@ def write_overlay(out: str | Path, runs: list[tuple[str, dict, list[str], dict]]
     ax.set_ylabel("amplitude (mm)")
     ax.legend(fontsize=8)
     figs.append(("interface response spectrum", fig))
-    body += _section("Overlays", figs)
+    body += _section("Overlays", figs) + footer_html()
     out = Path(out)
     out.write_text(_page("vlab compare: " + ", ".join(r[0] for r in runs), body))
     return out
