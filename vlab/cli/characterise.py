@@ -21,11 +21,13 @@ unless ``--columns`` names others.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
 
 from vlab.core.errors import ScenarioError
+from vlab.core.outdir import check_out_folder
 from vlab.runs.signals import CSV_COLUMNS, Series, characterise_signals, load_signals
 
 __all__ = ["COMMAND", "HELP", "CSV_COLUMNS", "Series", "add_arguments", "handle", "load_signals"]
@@ -91,6 +93,8 @@ def _row(values) -> str:
 
 def handle(args) -> int:
     """CLI handler of ``vlab characterise``; exit 0, or 2 on bad input (nothing written)."""
+    if args.json:  # a bad output path fails now, not after the analysis
+        _check_json_path(Path(args.json))
     series = load_signals(args.path, args.command_signal, args.actuator, _columns(args.columns))
     centre = _centre(args.centre)
     results = characterise_signals(series, interpolation=args.interpolation, centre=centre,
@@ -107,5 +111,15 @@ def handle(args) -> int:
                "actuators": {n: r.to_dict(histories=True) for n, r in results.items()}}
         out = Path(args.json)
         out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(doc, indent=2) + "\n")
+        tmp = out.with_name(f".{out.name}.partial")
+        tmp.write_text(json.dumps(doc, indent=2) + "\n")
+        os.replace(tmp, out)
     return 0
+
+
+def _check_json_path(out: Path) -> None:
+    """``--json OUT`` must name a file that can be written (one line if not)."""
+    if str(out).strip() == "" or out.is_dir():
+        raise ScenarioError("--json", str(out), "give a file name (OUT.json), not a folder")
+    # a folder that would sit beside OUT: the same checks (under a file, too long, writable)
+    check_out_folder(out.with_name(f".{out.name}"), key="--json")

@@ -21,18 +21,31 @@ HELP = "find the effects missing from the twin, from a lab record (docs/discrepa
 def add_arguments(parser) -> None:
     """``--scenario``, ``--measured``, ``--out``, ``--max-effects``."""
     parser.add_argument("--scenario", required=True, help="scenario naming the nominal twin")
-    parser.add_argument("--measured", required=True, help="lab CSV (t, act1_disp, ...; SI)")
-    parser.add_argument("--out", required=True, help="output folder")
-    parser.add_argument("--max-effects", type=int, default=None, help="most effects to add")
+    parser.add_argument("--measured", required=True, metavar="CSV|EXAMPLE",
+                        help="lab CSV (t, act1_disp, ...; SI units, comma-separated), or a "
+                             "shipped example: example_none, example_coulomb, example_gap")
+    parser.add_argument("--out", required=True, metavar="DIR",
+                        help="output folder, absent or empty")
+    parser.add_argument("--force", action="store_true",
+                        help="replace a non-empty --out folder (default: refuse)")
+    parser.add_argument("--max-effects", type=int, default=None, metavar="N",
+                        help="most effects to add (default: discrepancy.max_effects of the "
+                             "scenario)")
 
 
 def handle(args) -> int:
     """Run the workflow; print the findings; exit 0 (2 on bad input)."""
+    from vlab.core.outdir import check_out_folder, staged_folder
+    from vlab.discrepancy.data import resolve_measured
     from vlab.discrepancy.twins import run_discrepancy
     from vlab.scenarios.loader import load_scenario
 
-    findings = run_discrepancy(load_scenario(args.scenario), args.measured, args.out,
-                               args.max_effects, log=lambda m: print(m, file=sys.stderr))
+    scenario = load_scenario(args.scenario)
+    measured = resolve_measured(args.measured)
+    check_out_folder(args.out, force=args.force)
+    with staged_folder(args.out, force=args.force) as tmp:  # the three files, or none
+        findings = run_discrepancy(scenario, measured, tmp, args.max_effects,
+                                   log=lambda m: print(m, file=sys.stderr))
     print(f"gap {findings['gap_before']:.3f} -> {findings['gap_after']:.3f}")
     if not findings["effects"]:
         print("no missing effect")

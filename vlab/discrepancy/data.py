@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -21,10 +22,13 @@ from scipy.signal import savgol_filter, welch
 from vlab.core.errors import ScenarioError
 
 __all__ = [
+    "EXAMPLE_NAMES",
     "INPUT",
+    "MIN_RECORD_S",
     "OUTPUTS",
     "Measured",
     "estimate_noise",
+    "resolve_measured",
     "load_measured",
     "smooth_input",
 ]
@@ -70,6 +74,33 @@ class Measured:
         return int(self.t_s.size)
 
 
+#: the shortest lab record the workflow accepts (s): one 0.5 s localisation window, with room
+MIN_RECORD_S = 0.6
+
+#: the example lab records shipped with vlab (``vlab/data/discrepancy``, answers in
+#: ``examples_answers.json``): ``--measured example_coulomb`` names one
+EXAMPLE_NAMES = ("example_none", "example_coulomb", "example_gap")
+
+
+def resolve_measured(path_or_name: str | Path) -> Path:
+    """A lab record's path: an existing file, or the name of a shipped example.
+
+    Raises
+    ------
+    ScenarioError
+        ``--measured``: neither a file nor a shipped example.
+    """
+    path = Path(path_or_name)
+    if path.is_file():
+        return path
+    name = path.name.removesuffix(".csv")
+    if str(path_or_name) in (name, f"{name}.csv") and name in EXAMPLE_NAMES:
+        return Path(str(resources.files("vlab.data").joinpath(f"discrepancy/{name}.csv")))
+    reason = "not a file" if path.exists() else "file not found"
+    raise ScenarioError("--measured", str(path_or_name),
+                        f"{reason}; shipped examples: {', '.join(EXAMPLE_NAMES)}")
+
+
 def _read_table(path: Path) -> tuple[list[str], np.ndarray]:
     try:
         lines = path.read_text().splitlines()
@@ -79,6 +110,11 @@ def _read_table(path: Path) -> tuple[list[str], np.ndarray]:
     body = [ln for ln in lines if ln.strip() and not ln.lstrip().startswith("#")]
     if len(body) < 2:
         raise ScenarioError("--measured", str(path), "no header and data rows")
+    if "," not in body[0]:
+        for sep, name in ((";", "semicolons"), ("\t", "tabs")):
+            if sep in body[0]:
+                raise ScenarioError("--measured", str(path), f"columns separated by {name}: vlab "
+                                    "reads comma-separated values with a decimal point (SI)")
     header = [h.strip() for h in body[0].split(",")]
     rows = []
     for i, ln in enumerate(body[1:], start=1):
@@ -148,6 +184,10 @@ def load_measured(path: str | Path, *, outputs: dict[str, str] | None = None,
     if not 1e-5 <= dt0 <= 0.02:
         raise ScenarioError("column t", dt0, "sampling period implausible (expected s, "
                             "between 0.01 ms and 20 ms)")
+    if t[-1] - t[0] < MIN_RECORD_S:
+        raise ScenarioError("column t", round(float(t[-1] - t[0]), 4),
+                            f"record too short: need at least {MIN_RECORD_S:g} s (the residual "
+                            "is localised in 0.5 s windows)")
     if np.max(np.abs(dt - dt0)) > 0.01 * dt0:
         i = int(np.argmax(np.abs(dt - dt0)))
         raise ScenarioError("column t", float(t[i + 1]),

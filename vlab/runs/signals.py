@@ -60,6 +60,18 @@ class Series:
     labels: dict = field(default_factory=dict)
 
 
+def _numbers(data, f: str, key: str) -> np.ndarray:
+    """Array ``key`` of an open ``.npz`` as floats (strings or objects: a one-line error)."""
+    try:
+        a = data[key]
+    except ValueError:  # an object array needs pickle, which is refused
+        raise ScenarioError(f"{f}:{key}", "object array",
+                            "must hold numbers (m, s), not Python objects") from None
+    if a.dtype.kind not in "biuf":
+        raise ScenarioError(f"{f}:{key}", str(a.dtype), "must hold numbers (m, s)")
+    return np.asarray(a, dtype=float)  # non-finite values: named per column by the caller
+
+
 def _load_npz(path: Path, command: str, actuator: str | None) -> list[Series]:
     try:
         data = np.load(path, allow_pickle=False)
@@ -71,9 +83,7 @@ def _load_npz(path: Path, command: str, actuator: str | None) -> list[Series]:
             if key not in data.files:
                 raise ScenarioError(f"{f}:{key}", "missing",
                                     f"array not in the file (has {sorted(data.files)})")
-        t = np.asarray(data["time_s"], dtype=float)
-        cmd = np.asarray(data[command], dtype=float)
-        act = np.asarray(data["d_act"], dtype=float)
+        t, cmd, act = (_numbers(data, f, key) for key in ("time_s", command, "d_act"))
         names = ([str(n) for n in data["actuator_names"]]
                  if "actuator_names" in data.files else None)
     if t.ndim != 1:
