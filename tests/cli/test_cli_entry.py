@@ -36,6 +36,7 @@ def test_an_aborted_test_exits_3_with_its_folder_written_and_0_when_allowed(tmp_
     summary = json.loads((tmp_path / "a" / "summary.json").read_text())
     assert summary["status"] == "aborted" and summary["stable"] is False
     assert r.returncode == 3 and (tmp_path / "a" / "report.html").is_file()
-    r2 = _vlab("run", "test-a", *sets, "--allow-abort", "--out", str(tmp_path / "b"))
-    assert r2.returncode == 0
+    from vlab.cli import main  # the same command in process (a second interpreter costs 10 s)
+
+    assert main(["run", "test-a", *sets, "--allow-abort", "--out", str(tmp_path / "b")]) == 0
     assert "exit codes: 0 completed, 2 bad input" in _vlab("--help").stdout

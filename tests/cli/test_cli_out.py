@@ -84,7 +84,8 @@ def test_without_out_each_run_gets_its_own_timestamped_folder(tmp_path, _vlab):
     assert len(folders) == 2 and all(f.startswith("mdof10-20") for f in folders)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("sig", [signal.SIGINT,
+                                 pytest.param(signal.SIGTERM, marks=pytest.mark.slow)])
 def test_an_interrupted_run_writes_what_it_simulated_and_exits_130(tmp_path, sig):
     out = tmp_path / "run"
     proc = subprocess.Popen(

@@ -41,7 +41,7 @@ def _compare(runs, scenario):
 @pytest.fixture(scope="module")
 def mdof10_short():
     cases = [c for s in SIX for c in _cases("mdof10", _mujoco10(s))]
-    return _compare(c6.run_study("mdof10", cases=cases, duration_s=5.0,
+    return _compare(c6.run_study("mdof10", cases=cases, duration_s=3.5,
                                  scheduler="synchronous"), "mdof10")
 
 

@@ -19,6 +19,8 @@ import pkgutil
 import signal
 import sys
 
+from numpy.linalg import LinAlgError
+
 from vlab.core.errors import ModelError, ScenarioError
 
 __all__ = ["main", "subcommands"]
@@ -64,14 +66,33 @@ def _terminate(signum, frame) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``vlab`` console command; returns the exit code."""
+    installed = False
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
-        signal.signal(signal.SIGTERM, _terminate)
+        try:
+            signal.signal(signal.SIGTERM, _terminate)
+            installed = True
+        except ValueError:  # not the main thread: leave signals alone
+            pass
+    try:
+        return _main(argv)
+    finally:
+        if installed:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _main(argv: list[str] | None) -> int:
     commands = subcommands()
     args = _parser(commands).parse_args(argv)
     try:
         return int(commands[args.command].handle(args))
     except (ScenarioError, ModelError) as exc:
         sys.stderr.write(f"vlab: error: {exc}\n")
+        return 2
+    except (ArithmeticError, MemoryError, LinAlgError) as exc:  # values no model survives
+        given = " ".join(f"--set {o}" for o in getattr(args, "overrides", None) or [])
+        sys.stderr.write(f"vlab: error: {given or 'the scenario'}: the values give no computable "
+                         f"model ({type(exc).__name__}: {str(exc)[:100]}); check their "
+                         "magnitudes\n")
         return 2
     except KeyboardInterrupt:
         sys.stderr.write("vlab: interrupted\n")

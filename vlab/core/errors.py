@@ -38,6 +38,9 @@ class ScenarioError(VlabError, ValueError):
         self.key = key
         self.value = value
         self.reason = reason
+        if value is None:  # nothing was given: no "= None"
+            super().__init__(f"{key}: {reason}")
+            return
         text = repr(value)
         if len(text) > 80:  # keep both ends: a long path ends in the file's name
             text = text[:38] + "..." + text[-39:]

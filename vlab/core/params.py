@@ -35,7 +35,7 @@ from typing import Any
 
 from vlab.core.errors import ParameterError
 
-__all__ = ["ParamInfo", "check_params", "param", "param_info", "params_from"]
+__all__ = ["ParamInfo", "check_params", "check_value", "param", "param_info", "params_from"]
 
 
 def param(
@@ -169,6 +169,17 @@ def param_info(cls: type) -> list[ParamInfo]:
             hi_open=meta.get("hi_open", False), choices=meta.get("choices"),
         ))
     return out
+
+
+def check_value(info: ParamInfo, value: Any) -> None:
+    """Check one value against a field's declaration (see :func:`check_params`).
+
+    Raises
+    ------
+    ParameterError
+        Naming ``info.name``.
+    """
+    _check_value(info, value)
 
 
 def _check_value(info: ParamInfo, value: Any) -> None:

@@ -128,6 +128,10 @@ class HybridExecutive:
         table = self.comp.table()
         pred = make_predictor(self.comp.predictor, T, n_if, d0, params=table, sub_step_s=t)
         if self.comp.estimator in OUTER_LOOPS:  # section 5.2.4
+            if n_if == 0:
+                raise ScenarioError("compensation.estimator", self.comp.estimator,
+                                    "an outer loop needs interface actuators, and this test "
+                                    "has none (plant = 'none')")
             outer = make_outer_loop(self.comp.estimator, table, n_if, T, d0=d0)
             return pred, outer, outer
         return pred, make_estimator(self.comp.estimator, table, n_if, T, d0=d0), None

@@ -48,6 +48,8 @@ _ENDS = ("fixed", "free", "moving")
 
 
 def _masses(key: str, masses: float | Sequence[float]) -> np.ndarray:
+    if np.ndim(masses) > 1:  # [[45.0]]: a matrix is not a list of lumped masses
+        raise ModelError(key, masses, "must be a flat list of masses (kg), one per DOF")
     m = np.atleast_1d(np.asarray(masses, dtype=float)).reshape(-1)
     if m.size == 0:
         raise ModelError(key, [], "needs at least one mass")
@@ -568,12 +570,19 @@ def _chain_model(p: ChainParams, *, plant: str) -> tuple[StructuralModel, Any]:
     if len(springs) != need:
         raise ParameterError("springs_N_mm", len(springs),
                              f"ends {p.left}/{right} need {need} springs")
-    model = chain(
-        masses, springs, left=p.left, right=right,
-        relative_damping_N_s_m=float(p.spring_damping_N_s_m),
-        absolute_damping_N_s_m=float(p.absolute_damping_N_s_m),
-        interface_dofs=p.interface_dofs if p.interface_dofs is not None else [len(masses) - 1],
-    )
+    try:
+        model = chain(
+            masses, springs, left=p.left, right=right,
+            relative_damping_N_s_m=float(p.spring_damping_N_s_m),
+            absolute_damping_N_s_m=float(p.absolute_damping_N_s_m),
+            interface_dofs=(p.interface_dofs if p.interface_dofs is not None
+                            else [len(masses) - 1]),
+        )
+    except ModelError as exc:  # chain() names its own arguments: use this model's keys
+        if exc.key == "spring_rates_N_m":
+            raise ParameterError("springs_N_mm", p.springs_N_mm, exc.reason) from None
+        key = {"relative_damping_N_s_m": "spring_damping_N_s_m"}.get(exc.key, exc.key)
+        raise ParameterError(key, exc.value, exc.reason) from None
     return model, None
 
 
@@ -601,5 +610,6 @@ def _matrices_model(p: MatricesParams, *, plant: str) -> tuple[StructuralModel, 
     dofs = p.interface_dofs if p.interface_dofs is not None else [n - 1]
     try:
         return StructuralModel(m, C, K, interface_dofs=dofs), None
-    except ScenarioError as exc:  # StructuralModel names its own arguments
-        raise ParameterError(exc.key, exc.value, exc.reason) from None
+    except ScenarioError as exc:  # StructuralModel names its own arguments: use this model's
+        key = {"mass_kg": "masses_kg"}.get(exc.key, exc.key)
+        raise ParameterError(key, exc.value, exc.reason) from None

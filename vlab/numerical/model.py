@@ -210,6 +210,11 @@ class StructuralModel:
         for es in self.elements:
             if es.size and (es.node_i.max() >= n or es.node_j.max() >= n or es.node_i.min() < 0):
                 raise ModelError("elements", es.node_i.tolist(), f"DOF index outside 0..{n - 1}")
+        bad = [i for i in interface_dofs
+               if isinstance(i, bool) or not float(i).is_integer()]  # 0.5 is no DOF
+        if bad:
+            raise ModelError("interface_dofs", list(interface_dofs),
+                             "DOF indices are whole numbers")
         iface = [int(i) for i in interface_dofs]
         for i in iface:
             if not 0 <= i < n:

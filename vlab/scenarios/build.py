@@ -34,6 +34,7 @@ from vlab.numerical.builders import MODELS
 from vlab.numerical.model import StructuralModel
 from vlab.scenarios.loader import Scenario
 from vlab.scenarios.mujoco_plant import build_mujoco_plant
+from vlab.scenarios.resources import check_memory, run_bytes
 from vlab.scenarios.schema import PLANTS
 from vlab.transfer.plants import IdealPlant, LinearPhysicalSubstructure, NoPlant, physical_chain
 from vlab.transfer.registry import PLANTS as TRANSFER_PLANTS
@@ -197,17 +198,28 @@ def build_physical(sc: Scenario, emulated: Any) -> LinearPhysicalSubstructure:
 def build_experiment(sc: Scenario) -> Experiment:
     """Build the :class:`Experiment` of a scenario (raises ScenarioError on bad input)."""
     clocks, duration = _clocks(sc)
+    n_sub = duration / clocks.sub_step_s
+    check_memory("duration_s", duration, run_bytes(n_sub, n_sub / clocks.substeps_per_main, 1, 1))
+    n_dof = sc.get("numerical.n_dof", None)
+    if isinstance(n_dof, int) and not isinstance(n_dof, bool):
+        check_memory("numerical.n_dof", n_dof, run_bytes(0, 0, n_dof, 1))
     plant_name = _plant_name(sc)
     experiment = sc.get("experiment")
     if experiment == "open-loop":
         return build_open_loop(sc, clocks, duration)
     if experiment != "hybrid":
+        if experiment == "discrepancy":
+            raise ScenarioError("experiment", experiment, "this scenario is a twin for vlab "
+                                "discrepancy, not a test to run: vlab discrepancy --scenario "
+                                f"{sc.name} --measured FILE.csv --out DIR")
         raise ScenarioError("experiment", experiment, "choose hybrid or open-loop")
     model, emulated = build_numerical(sc)
     if model.n_interface == 0 and plant_name != "none":
         raise ScenarioError(
             "numerical.interface_dofs", [], "a hybrid plant needs at least one interface DOF"
         )
+    check_memory("duration_s", duration, run_bytes(
+        n_sub, n_sub / clocks.substeps_per_main, model.n_dof, model.n_interface))
     drive = _excitation(sc, model, plant_name, duration)
     built = _build_plant(plant_name, sc, clocks, model, emulated, drive)
     integ = _integrator(sc, model, clocks, built)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import difflib
 import math
 import os
 import tomllib
@@ -22,8 +23,15 @@ from pathlib import Path
 from typing import Any
 
 from vlab.core.errors import ScenarioError, renamed
-from vlab.core.params import check_params
-from vlab.scenarios.schema import DEFAULTS, FIELD_DEFAULTS, SCHEMA, STRING_LISTS
+from vlab.core.params import check_params, check_value
+from vlab.scenarios.schema import (
+    DEFAULTS,
+    FIELD_DEFAULTS,
+    KEYS,
+    SCHEMA,
+    STRING_LISTS,
+    unused_setting,
+)
 
 __all__ = [
     "DEFAULTS",
@@ -71,16 +79,34 @@ def list_scenarios() -> list[tuple[str, str]]:
 
 
 def find_scenario(name_or_path: str) -> Path:
-    """Resolve a scenario name or a path to a TOML file."""
+    """Resolve a scenario name (``mdof10``) or a TOML path (``my/test.toml``) to a file.
+
+    Anything with a folder separator or a ``.toml`` suffix is a path; a bare
+    name is looked up in :func:`scenario_dir` only.
+
+    Raises
+    ------
+    ScenarioError
+        ``scenario``: a path that is not an existing ``.toml`` file ("file not
+        found"), or an unknown name (with the closest names, "did you mean").
+    """
     p = Path(name_or_path)
-    if p.suffix == ".toml" and p.is_file():
+    if p.suffix == ".toml" or "/" in name_or_path or os.sep in name_or_path:
+        if p.suffix != ".toml":
+            raise ScenarioError("scenario", name_or_path, "a scenario file must end in .toml")
+        if not p.is_file():
+            raise ScenarioError("scenario", name_or_path,
+                                "file not found" if not p.exists() else "not a file")
         return p
     cand = scenario_dir() / f"{name_or_path}.toml"
-    if cand.is_file():
+    if name_or_path and cand.is_file():
         return cand
     names = [n for n, _ in list_scenarios()]
+    close = difflib.get_close_matches(name_or_path, names, n=3, cutoff=0.6)
+    hint = f"did you mean {' or '.join(close)}? " if close else ""
     raise ScenarioError(
-        "scenario", name_or_path, f"unknown scenario; available: {', '.join(names) or 'none'}"
+        "scenario", name_or_path,
+        f"unknown scenario; {hint}available: {', '.join(names) or 'none'}"
     )
 
 
@@ -117,18 +143,68 @@ def _check_type(key: str, value: Any) -> None:
         close = [k for k in SCHEMA if k.split(".")[-1] == key.split(".")[-1]]
         hint = f" (did you mean {close[0]}?)" if close else ""
         raise ScenarioError(key, value, f"unknown scenario key{hint}")
-    types, _ = SCHEMA[key]
-    if isinstance(value, bool) and bool not in types:
-        raise ScenarioError(key, value, f"wrong type: expected {SCHEMA[key][1]}")
-    if not isinstance(value, types):
-        raise ScenarioError(key, value, f"wrong type: expected {SCHEMA[key][1]}")
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ScenarioError(key, value, "must be a finite number")
+    types, meaning = SCHEMA[key]
+    if (isinstance(value, bool) and bool not in types) or not isinstance(value, types):
+        raise ScenarioError(key, value, f"wrong type: expected {_kind(key, types)} ({meaning})")
+    if key == "seed" and not 0 <= value < 2**63:
+        raise ScenarioError(key, value, "must be a whole number from 0 to 2**63 - 1")
     if isinstance(value, list) and key in STRING_LISTS:
         if not all(isinstance(v, str) for v in value):
             raise ScenarioError(key, value, "must be a list of names")
     elif isinstance(value, list) and not _numeric_list(value):
-        raise ScenarioError(key, value, "must be a list (or matrix) of finite numbers")
+        raise ScenarioError(key, value, "must be a list (or matrix) of finite numbers, "
+                            f"each within +-{MAGNITUDE_LIMIT:g}")
+    elif not isinstance(value, (bool, str, list)) and not _physical(value):
+        raise ScenarioError(key, value, f"must be a finite number within +-{MAGNITUDE_LIMIT:g} "
+                            "(in the key's unit; beyond that no physical value lies)")
+    _check_bounds(key, value)
+
+
+def _check_bounds(key: str, value: Any) -> None:
+    """The declared bounds of a key no registry entry owns (sections and hand-declared keys;
+    a registry entry checks its own when it is built), on a number or every list entry."""
+    k = KEYS[key]
+    if k.used_by or (k.info.lo is None and k.info.hi is None):
+        return
+    items = value if isinstance(value, list) else [value]
+    for item in items:
+        if isinstance(item, list):
+            _check_bounds(key, item)
+            continue
+        if isinstance(item, bool) or not isinstance(item, (int, float)):
+            continue
+        info = dataclasses.replace(k.info, types=(int, float))
+        with renamed({info.name: key}):
+            check_value(info, float(item))
+
+
+#: the largest magnitude a number in a scenario may have, in its key's unit: well
+#: above every physical value vlab models (the largest default is a 21 MPa supply
+#: pressure, 2.1e7 Pa), and far below where float arithmetic overflows
+MAGNITUDE_LIMIT = 1e12
+
+
+def _physical(x: int | float) -> bool:
+    """Finite, fits a float and within :data:`MAGNITUDE_LIMIT` (an int beyond a float too)."""
+    try:
+        return math.isfinite(float(x)) and abs(float(x)) <= MAGNITUDE_LIMIT
+    except OverflowError:
+        return False
+
+
+def _kind(key: str, types: tuple) -> str:
+    """What a value of ``key`` must be, in words (for a wrong-type message)."""
+    if key in STRING_LISTS:
+        return "a list of names"
+    if list in types:
+        return "a list of numbers"
+    if float in types:
+        return "a number"
+    if int in types:
+        return "a whole number"
+    if bool in types:
+        return "true or false"
+    return "a name (text)" if str in types else " or ".join(t.__name__ for t in types)
 
 
 def _numeric_list(value: list) -> bool:
@@ -137,9 +213,7 @@ def _numeric_list(value: list) -> bool:
         if isinstance(item, list):
             if not _numeric_list(item):
                 return False
-        elif (
-            isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item)
-        ):
+        elif isinstance(item, bool) or not isinstance(item, (int, float)) or not _physical(item):
             return False
     return True
 
@@ -239,11 +313,21 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
             data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError("scenario", str(path), f"invalid TOML ({exc})") from None
+    except UnicodeDecodeError:
+        raise ScenarioError("scenario", str(path), "not a text (UTF-8) TOML file") from None
+    except OSError as exc:
+        raise ScenarioError("scenario", str(path), f"cannot read ({exc.strerror})") from None
     flat = flatten(data)
+    overridden = []
     for item in overrides or []:
         key, value = parse_set(item)
         flat[key] = value
+        overridden.append(key)
     for key, value in flat.items():
         _check_type(key, value)
+    for key in overridden:  # a --set that changes nothing is a mistake (a file may carry spares)
+        why = unused_setting(key, flat)
+        if why:
+            raise ScenarioError(key, flat[key], why)
     name = str(flat.get("name", path.stem))
     return Scenario(name=name, values=flat, source=str(path))

@@ -62,6 +62,7 @@ __all__ = [
     "TasksSection",
     "TopLevel",
     "markdown_table",
+    "unused_setting",
 ]
 
 #: modules whose import fills the registries below
@@ -130,14 +131,16 @@ class PhysicalSection:
 
     model: str = param("chain", choices=("chain",),
                        doc="masses between springs from the interface to the support")
-    masses_kg: list[float] | None = param(None, unit="kg", doc="physical masses")
+    masses_kg: list[float] | None = param(None, unit="kg", lo=0.0, lo_open=True,
+                                          doc="physical masses")
     springs_N_mm: list[float] | None = param(
-        None, unit="N/mm", doc="physical spring rates from the interface side")
-    spring_damping_N_s_m: float = param(0.0, unit="N s/m",
+        None, unit="N/mm", lo=0.0, doc="physical spring rates from the interface side")
+    spring_damping_N_s_m: float = param(0.0, unit="N s/m", lo=0.0,
                                         doc="relative damping per physical spring")
-    absolute_damping_N_s_m: float = param(0.0, unit="N s/m",
+    absolute_damping_N_s_m: float = param(0.0, unit="N s/m", lo=0.0,
                                           doc="absolute damping per physical mass")
-    force_scale: float = param(1.0, doc="interface force multiplier (e.g. 4 columns)")
+    force_scale: float = param(1.0, lo=0.0, lo_open=True,
+                               doc="interface force multiplier (e.g. 4 columns)")
 
 
 @dataclass(frozen=True)
@@ -161,15 +164,16 @@ class CompensationSection:
     predictor: str = param("poly3", doc="delay-compensation predictor")
     estimator: str = param("constant", doc="delay / amplitude estimator")
     delay_ms: float = param(0.0, unit="ms", doc="delay estimate for forward prediction")
-    amplitude_factor: float = param(1.0, doc="amplitude factor")
+    amplitude_factor: float = param(1.0, lo=0.0, lo_open=True, doc="amplitude factor")
 
 
 @dataclass(frozen=True)
 class SafetySection:
     """``safety.*``: the executive's abort limits."""
 
-    stroke_mm: float = param(STROKE_M * 1e3, unit="mm", doc="actuator stroke limit")
-    max_displacement_m: float = param(5.0, unit="m",
+    stroke_mm: float = param(STROKE_M * 1e3, unit="mm", lo=0.0, lo_open=True,
+                             doc="actuator stroke limit")
+    max_displacement_m: float = param(5.0, unit="m", lo=0.0, lo_open=True,
                                       doc="divergence limit on numerical displacements")
 
 
@@ -178,9 +182,11 @@ class OppositionSection:
     """``opposition.*``: a second actuator opposing an open-loop test (section 4.4.9)."""
 
     actuator: str | None = param(None, doc="opposing rig actuator")
-    amplitude_mm: float | None = param(None, unit="mm", doc="opposing sine-sweep amplitude")
-    f_start_hz: float = param(0.0, unit="Hz", doc="opposing sine-sweep start frequency")
-    f_end_hz: float | None = param(None, unit="Hz", doc="opposing sine-sweep end frequency")
+    amplitude_mm: float | None = param(None, unit="mm", lo=0.0,
+                                       doc="opposing sine-sweep amplitude")
+    f_start_hz: float = param(0.0, unit="Hz", lo=0.0, doc="opposing sine-sweep start frequency")
+    f_end_hz: float | None = param(None, unit="Hz", lo=0.0,
+                                   doc="opposing sine-sweep end frequency")
 
 
 @dataclass(frozen=True)
@@ -330,8 +336,26 @@ def _from_dataclass(prefix: str, cls: type, source: str) -> list[Key]:
     return [Key(prefix + i.name, i, source) for i in param_info(cls)]
 
 
+#: lower bounds of hand-declared keys (every number, or every entry of a list): key -> open?
+_LEGACY_POSITIVE = {
+    "rig.masses_kg": True, "rig.springs_N_m": False, "rig.spring_damping_N_s_m": False,
+    "rig.bearing_damping_N_s_m": False, "rig.coulomb_N": False, "rig.backlash_m": False,
+    "rig.hysteresis_k_N_m": False, "rig.hysteresis_fy_N": False, "rig.gap_k_N_m": False,
+    "rig.stiffness_scale": True, "rig.storey_stiffness_N_m": True, "rig.ei_factor": True,
+    "rig.connection_stiffness_Nm_rad": True, "rig.storey_fy_MPa": True, "rig.fy_MPa": True,
+    "rig.bearing_friction_N": False, "rig.beam_mass_kg": True, "rig.hinge_damping_s": False,
+    "discrepancy.max_effects": False, "discrepancy.noise_gap": True,
+    "discrepancy.min_improvement": False, "discrepancy.fit_window_s": True,
+    "discrepancy.fit_timestep_ms": True, "discrepancy.final_timestep_ms": True,
+    "discrepancy.n_fit": True, "discrepancy.max_evaluations": True,
+    "discrepancy.actuator.command_delay_s": False, "discrepancy.actuator.valve_v_max_m_s": True,
+}
+
+
 def _from_dict(decl: dict[str, tuple[tuple[type, ...], str]], source: str) -> list[Key]:
-    return [Key(k, ParamInfo(k.rsplit(".", 1)[-1], types, None, "", desc), source,
+    return [Key(k, ParamInfo(k.rsplit(".", 1)[-1], types, None, "", desc,
+                             lo=0.0 if k in _LEGACY_POSITIVE else None,
+                             lo_open=_LEGACY_POSITIVE.get(k, False)), source,
                 verbatim=True) for k, (types, desc) in decl.items()]
 
 
@@ -423,6 +447,31 @@ FIELD_DEFAULTS: dict[str, Any] = {
 
 #: the defaults written into every scenario (``scenario.toml`` of a run)
 DEFAULTS: dict[str, Any] = {k: copy.deepcopy(FIELD_DEFAULTS[k]) for k in WRITTEN}
+
+
+def unused_setting(key: str, values: dict[str, Any]) -> str | None:
+    """Why ``key`` does nothing under the selections in ``values`` (None when it is used).
+
+    A registry parameter key (``numerical.masses_kg``) is used when, in at least
+    one registry declaring it, the selected entry (``values[registry.key]``, else
+    its default) is among its users; a key no registry declares, or a selector
+    whose value is unknown, counts as used.
+    """
+    users = KEYS[key].used_by if key in KEYS else {}
+    if not users:
+        return None
+    chosen = []
+    for reg in _registries():
+        if not any(name in reg for name in users):
+            continue
+        selected = values.get(reg.key, FIELD_DEFAULTS.get(reg.key))
+        if selected is None or selected in users:
+            return None
+        chosen.append(f"{reg.key} = {selected!r}")
+    if not chosen:
+        return None
+    return (f"not used with {' and '.join(chosen)} (used by {', '.join(users)}); "
+            "remove it or select one of those")
 
 
 # ------------------------------------------------------------------ key table

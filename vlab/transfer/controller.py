@@ -26,8 +26,8 @@ from vlab.core.checks import check_number
 from vlab.core.errors import ScenarioError
 from vlab.transfer.actuator import STROKE_M
 
-__all__ = ["NOISE_BLOCK", "CommandChain", "ControllerParams", "PIDLController", "Transducer",
-           "quantise"]
+__all__ = ["MAX_INPUT_LATENCY_S", "NOISE_BLOCK", "CommandChain", "ControllerParams",
+           "PIDLController", "Transducer", "quantise"]
 
 
 #: noise values a transducer draws from its generator at a time
@@ -42,6 +42,10 @@ def quantise(value: float, full_scale: float, bits: int) -> float:
     """
     lsb = 2.0 * full_scale / (1 << bits)
     return round(value / lsb) * lsb
+
+
+#: the longest controller input latency accepted (s): far beyond any servo controller
+MAX_INPUT_LATENCY_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -117,6 +121,9 @@ class ControllerParams:
         for k in ("period_s", "disp_full_scale_m", "force_full_scale_N", "input_filter_hz",
                   "dp_highpass_hz"):
             check_number(f"controller.{k}", getattr(self, k), strict=True)
+        if self.input_latency_s > MAX_INPUT_LATENCY_S:  # a buffer of latency / period samples
+            raise ScenarioError("controller.input_latency_s", self.input_latency_s,
+                                f"must be <= {MAX_INPUT_LATENCY_S:g} s (the 8800's is 1.4 ms)")
         if not isinstance(self.bits, int) or not 8 <= self.bits <= 24:
             raise ScenarioError("controller.bits", self.bits, "must be an integer in 8..24")
 

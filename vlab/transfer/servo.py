@@ -31,7 +31,7 @@ import mujoco
 import numpy as np
 
 from vlab.core.clocks import steps_per_period
-from vlab.core.errors import ScenarioError, TestAborted
+from vlab.core.errors import ParameterError, ScenarioError, TestAborted
 from vlab.core.protocols import ActuatorHandle
 from vlab.core.types import InterfaceState
 from vlab.transfer.actuator import STROKE_M, ActuatorParams, HydraulicActuator
@@ -67,7 +67,7 @@ class InterlockLimits:
         for k in ("stroke_m", "force_N", "velocity_m_s"):
             v = getattr(self, k)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ScenarioError(f"interlock.{k}", v, "must be > 0")
+                raise ParameterError(k, v, "must be > 0")  # the scenario layer names its key
 
 
 def _pick(obj, name: str, default):
@@ -196,6 +196,11 @@ class ServoHydraulicPlant:
     ) -> None:
         self.rig = rig
         self.model, self.data = rig.model, rig.data
+        # MuJoCo's own divergence counters (it resets the state and warns "Nan, Inf or huge
+        # value in QACC/QVEL/QPOS ... simulation is unstable"): held once, read per check
+        self._mj_warnings = [(name, self.data.warning[int(kind)]) for name, kind in (
+            ("QPOS", mujoco.mjtWarning.mjWARN_BADQPOS), ("QVEL", mujoco.mjtWarning.mjWARN_BADQVEL),
+            ("QACC", mujoco.mjtWarning.mjWARN_BADQACC))]
         # nothing of the plant or its readouts reads MuJoCo's sensors: not evaluating them
         # every physics step changes no state and saves about a tenth of mj_step
         self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
@@ -381,6 +386,10 @@ class ServoHydraulicPlant:
             self._disp[:] = out[done - 1, :, 0]
             self._force[:] = out[done - 1, :, 3]
         if done == n:
+            try:
+                self._check_physics()
+            except TestAborted as exc:
+                return n - 1, exc
             return n, None
         try:
             self._check_interlocks()
@@ -440,8 +449,19 @@ class ServoHydraulicPlant:
         self._check_interlocks()
         self._acquire()
 
+    def _check_physics(self) -> None:
+        """Abort when MuJoCo found the rig's physics diverging (it resets the state and goes on:
+        a test would carry on from rest and pass as stable)."""
+        for name, warning in self._mj_warnings:
+            if warning.number:
+                self._hydraulics_off()
+                self.tripped = (f"rig physics diverged: MuJoCo found a NaN, Inf or huge value "
+                                f"in {name} (the rig's parameters are beyond what it can simulate)")
+                raise TestAborted(self.tripped, float(self.data.time))
+
     def _check_interlocks(self) -> None:
         """Trip on stroke, force or velocity (and on a non-finite state: divergence)."""
+        self._check_physics()
         lim = self.limits
         qpos, qvel = self.data.qpos, self.data.qvel
         x_lim, f_lim, v_lim = lim.stroke_m, lim.force_N, lim.velocity_m_s

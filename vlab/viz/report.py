@@ -24,6 +24,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -78,6 +79,22 @@ def _figures_html(figs: list[tuple[str, Any]]) -> str:
     return "".join(
         f"<figure><img alt=\"{html.escape(c)}\" src=\"{_png(fig)}\">"
         f"<figcaption>{html.escape(c)}</figcaption></figure>\n" for c, fig in figs)
+
+
+def _drawn(title: str, make, note: str = "") -> str:
+    """:func:`_section` of the figures ``make()`` draws; a run whose values cannot be drawn
+    (a diverged run: overflow, non-finite or huge numbers) gets a note instead, so the
+    report of an aborted run is always written."""
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)  # overflow of a diverged run
+            return _section(title, make(), note)
+    except (ArithmeticError, ValueError, MemoryError) as exc:
+        plt.close("all")
+        why = f"{type(exc).__name__}: {str(exc)[:120]}"
+        return (f"<h2>{html.escape(title)}</h2>\n<p class=\"note\">Not drawn: the recorded "
+                f"values are beyond what can be plotted ({html.escape(why)}). The numbers "
+                "above and timeseries.npz hold them.</p>\n")
 
 
 def _section(title: str, figs, note: str = "") -> str:
@@ -170,22 +187,22 @@ def write_report(
     has_data = bool(np.size(data.get("time_s", [])))
     if summary.get("status") in ("aborted", "interrupted") and has_data:
         reason = str(summary.get("abort_reason"))
-        body += _section("Before the abort", fg.abort_figures(
+        body += _drawn("Before the abort", lambda: fg.abort_figures(
             data, names, summary.get("abort_time_s"), reason))
     if summary.get("benchmark"):
         body += _benchmark_table(summary["benchmark"])
     body += setup_html(scenario)
     body += provenance_html(summary)
     if has_data:
-        body += _section(f"Synchronisation ({_cite('Figure 5.4')})",
-                         fg.sync_figures(data, names))
-        body += _section("Time histories", fg.history_figures(data, names))
-        body += _section(f"Spectra ({_cite('Figures 6.7 and 6.10')})",
-                         fg.spectrum_figures(data, names))
-        body += _section(f"Estimates and tasks ({_cite('Figure 5.9')}; section 6.2)",
-                         fg.estimate_figures(data, names), _constant_note(data, summary))
-        body += _section(f"Force-displacement ({_cite('Figure 7.8')})",
-                         fg.loop_figures(data, names))
+        body += _drawn(f"Synchronisation ({_cite('Figure 5.4')})",
+                       lambda: fg.sync_figures(data, names))
+        body += _drawn("Time histories", lambda: fg.history_figures(data, names))
+        body += _drawn(f"Spectra ({_cite('Figures 6.7 and 6.10')})",
+                       lambda: fg.spectrum_figures(data, names))
+        body += _drawn(f"Estimates and tasks ({_cite('Figure 5.9')}; section 6.2)",
+                       lambda: fg.estimate_figures(data, names), _constant_note(data, summary))
+        body += _drawn(f"Force-displacement ({_cite('Figure 7.8')})",
+                       lambda: fg.loop_figures(data, names))
     rest = {k: v for k, v in summary.items() if k != "benchmark"}
     rows = "".join(f"<tr><td>{html.escape(k)}</td><td>{html.escape(_fmt(v))}</td></tr>"
                    for k, v in flatten(rest).items())
