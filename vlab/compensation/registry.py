@@ -101,7 +101,8 @@ class ZeroCrossingParams(LimitParams):
 class PreRecordedParams(LimitParams):
     """Parameters of ``pre-recorded`` (section 5.2.3): a previous run's estimates."""
 
-    record: str | None = param(None, doc="pre-recorded history file (.npz from a previous run)")
+    record: str | None = param(None, doc="pre-recorded history: an .npz (time_s, delay_s, "
+                                         "amplitude_factor), or a completed run folder")
     record_cutoff_hz: float = param(5.0, unit="Hz", lo=0.0, lo_open=True,
                                     doc="cut-off of the zero-phase smoothing filter")
     record_poles: int = param(4, lo=1, hi=10, doc="poles of the smoothing filter")

@@ -134,7 +134,8 @@ class HybridExecutive:
                                     "has none (plant = 'none')")
             outer = make_outer_loop(self.comp.estimator, table, n_if, T, d0=d0)
             return pred, outer, outer
-        return pred, make_estimator(self.comp.estimator, table, n_if, T, d0=d0), None
+        return pred, make_estimator(self.comp.estimator, table, n_if, T, d0=d0,
+                                    record=self.comp.record), None
 
     def run(self, duration_s: float, progress: Callable[[float], None] | None = None) -> RunResult:
         """Run for ``duration_s`` seconds of experiment time: the two-rate loop of section 6.2.

@@ -45,6 +45,10 @@ class Compensation:
         limits, see ``docs/compensation.md``), handed to
         :func:`~vlab.compensation.make_predictor` and
         :func:`~vlab.compensation.make_estimator`.
+    record : dict, optional
+        ``time_s``, ``delay_s``, ``amplitude_factor`` arrays of the
+        ``pre-recorded`` estimator (section 5.2.3.4), when the scenario's
+        ``compensation.record`` names a run folder rather than an ``.npz``.
     """
 
     predictor: str = "poly3"
@@ -52,6 +56,7 @@ class Compensation:
     delay_s: float = 0.0
     amplitude_factor: float = 1.0
     params: dict = field(default_factory=dict)
+    record: dict | None = None
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.delay_s) or self.delay_s < 0:

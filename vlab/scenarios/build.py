@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from vlab.analysis.prerecord import is_run_folder, record_from_run
 from vlab.core.clocks import Clocks
 from vlab.core.errors import ScenarioError, renamed
 from vlab.core.registry import Entry
@@ -364,6 +365,10 @@ def _compensation(sc: Scenario) -> Compensation:
         if k.startswith("compensation.") and k.count(".") == 1
         and k.split(".", 1)[1] not in general
     }
+    record = None
+    if sc.get("compensation.estimator") == "pre-recorded" and is_run_folder(
+            table.get("record", "")):  # the reference's two-pass procedure, section 5.2.3.4
+        record = record_from_run(table["record"])
     with renamed(_COMPENSATION_KEYS, prefix="compensation."):
         return Compensation(
             predictor=sc.require("compensation.predictor"),
@@ -371,6 +376,7 @@ def _compensation(sc: Scenario) -> Compensation:
             delay_s=float(sc.require("compensation.delay_ms")) * 1e-3,
             amplitude_factor=float(sc.require("compensation.amplitude_factor")),
             params=table,
+            record=record,
         )
 
 

@@ -341,62 +341,29 @@ def prerecord_from_run(run_dir: str | Path, out: str | Path, *, grid_hz: float =
                        median_s: float = 0.5) -> Path:
     """Delay and amplitude-factor record of a run for the ``pre-recorded`` estimator.
 
-    Characterises each interface actuator's actual output against its
-    command (section 4.3, :func:`vlab.analysis.characterise.characterise`),
-    and writes ``time_s`` (uniform, ``grid_hz``), ``delay_s`` and
-    ``amplitude_factor`` (``(n_t, n_actuators)``) -- the record of section
-    5.2.3.4, which the estimator then filters (zero-phase 4-pole 5 Hz).
-
-    The point delays (every response sample between paired peaks) and the
-    peak amplitude factors are interpolated onto the grid and passed
-    through a running median of ``median_s`` (the point delays spike where
-    the signal is flat, near the peaks).  Until the ``settle_peaks``-th
-    paired peak -- the start of a sweep from 0 Hz, where a few ms are a
-    tiny fraction of the period and the measurement is ill-conditioned --
-    the record holds the producing run's constant inputs
-    (``compensation.delay_ms``, ``compensation.amplitude_factor``).
-    vlab's choice: the reference obtains a clean record by repeating the
-    test with increasing amplitude instead.
+    Writes :func:`vlab.analysis.prerecord.record_from_run` (the delay and
+    amplitude-factor record of section 5.2.3.4: ``time_s`` on a uniform
+    ``grid_hz`` grid, ``delay_s`` and ``amplitude_factor``, ``(n_t,
+    n_actuators)``) as an ``.npz``, which the estimator then filters
+    (zero-phase 4-pole 5 Hz).  A run folder can also be given to the
+    estimator directly (``compensation.record = "runs/test-a-constant"``).
 
     Raises
     ------
     ScenarioError
         If the run did not complete or cannot be characterised.
     """
-    from scipy.ndimage import median_filter
-
-    from vlab.analysis.characterise import characterise
+    from vlab.analysis.prerecord import record_from_run
 
     run_dir = Path(run_dir)
-    rec = read_run(run_dir, arrays=("time_s", "d_com", "d_act"))
+    rec = read_run(run_dir, arrays=("time_s",))  # a run folder, or the error that says why not
     if rec.status != "completed":
-        raise ScenarioError("record", str(run_dir),
-                            f"run {rec.status}, need a completed run")
+        raise ScenarioError("record", str(run_dir), f"run {rec.status}, need a completed run")
     if not (run_dir / "scenario.toml").is_file():
         raise ScenarioError("record", str(run_dir), "no scenario.toml in the run folder")
-    comp = rec.scenario.get("compensation", {})
-    t, com, act = rec.data["time_s"], rec.data["d_com"], rec.data["d_act"]
-    grid = np.arange(t[0], t[-1], 1.0 / grid_hz)
-    size = max(1, int(round(median_s * grid_hz)) | 1)
-    n = com.shape[1]
-    delay0_ms = np.resize(np.ravel(comp.get("delay_ms", 0.0)), n)
-    amp0 = np.resize(np.ravel(comp.get("amplitude_factor", 1.0)), n)
-    delays, amps = [], []
-    for j in range(n):
-        ch = characterise(t, com[:, j], act[:, j], centre=float(com[0, j]), lowpass_hz=lowpass_hz)
-        p, q = ch.points, ch.peaks
-        ok = np.isfinite(p.delay_s)
-        d = median_filter(np.interp(grid, p.time_s[ok], p.delay_s[ok]), size, mode="nearest")
-        ok = np.isfinite(q.amplitude_factor)
-        a = median_filter(np.interp(grid, q.response_time_s[ok], q.amplitude_factor[ok]), size,
-                          mode="nearest")
-        settle = q.response_time_s[min(settle_peaks, q.response_time_s.size - 1)]
-        early = grid < settle
-        d[early], a[early] = 1e-3 * float(delay0_ms[j]), float(amp0[j])
-        delays.append(d)
-        amps.append(a)
+    record = record_from_run(run_dir, grid_hz=grid_hz, lowpass_hz=lowpass_hz,
+                             settle_peaks=settle_peaks, median_s=median_s, key="record")
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(out, time_s=grid, delay_s=np.column_stack(delays),
-             amplitude_factor=np.column_stack(amps))
+    np.savez(out, **record)
     return out
