@@ -1,7 +1,8 @@
 """The wheel carries what an installed vlab needs: scenarios, MJCF snapshots, data, examples.
 
 `.ci/run` installs the built wheel into a fresh venv and runs vlab from it;
-this test checks the wheel's contents against the checkout, file by file.
+this test checks the wheel's contents against the checkout, file by file
+(``-m slow``: building a wheel takes 10 s, and CI builds and uses one anyway).
 """
 
 import subprocess
@@ -10,6 +11,8 @@ import zipfile
 from pathlib import Path
 
 import pytest
+
+pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
 

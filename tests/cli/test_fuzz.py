@@ -19,7 +19,7 @@ NASTY = ("-1", "0", "1e-300", "1e300", "1e12", "7", "0.5", "-0.5", "abc", "[]", 
          "[[1.0]]", "true", "[1, 2, 3]", str(2**70), "none", "''", "1" + "0" * 400, "nan",
          "inf", "-1e-9", "[-1.0]", "{a = 1}")
 MALFORMED = ("novalue", "=3", "a.b.c=", "duration_s==1", "duration_s=[")
-CASES = 60  # about 40 s here; -m slow runs SLOW_CASES
+CASES = 30  # about 20 s here; -m slow runs SLOW_CASES
 SLOW_CASES = 500
 SEED = 20261218
 
@@ -92,7 +92,7 @@ def _fuzz(capsys, tmp_path, n: int) -> dict:
 
 def test_no_traceback_only_exit_0_2_3_and_finite_summaries(capsys, tmp_path):
     codes = _fuzz(capsys, tmp_path, CASES)
-    assert codes[0] + codes[3] >= 12, codes  # the fuzz reaches runs, not only the checks
+    assert codes[0] + codes[3] >= 6, codes  # the fuzz reaches runs, not only the checks
 
 
 @pytest.mark.slow

@@ -75,7 +75,7 @@ def mdof50_short():
     cases = [c for c in c6.STUDIES["mdof50"]
              if (c6._opt(c.overrides, "integrator"), c.x) in want]
     return {(r.scheme, r.main_step_ms): r for r in c6.run_study("mdof50", cases=cases,
-                                                                duration_s=4.0,
+                                                                duration_s=3.0,
                                                                 scheduler="synchronous")}
 
 

@@ -31,10 +31,11 @@ def add_arguments(p) -> None:
     """Scenarios, run length, repetitions, output, sweep throughput."""
     p.add_argument("scenarios", nargs="*", help="scenario names or paths (default: standard)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override for every scenario (repeatable)")
+                   help="override for every scenario, in the key's unit (repeatable; "
+                        "default: none)")
     p.add_argument("--duration", default="10", help="simulated seconds per run (default 10)")
     p.add_argument("--repeat", default="3", help="timed runs per scenario (default 3)")
-    p.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    p.add_argument("--json", metavar="FILE", help="write the results as JSON (default: print only)")
     p.add_argument("--sweep", action="store_true",
                    help="throughput of batched runs on the sweep runner instead")
     p.add_argument("--runs", default="8", help="runs of the --sweep batch (default 8)")

@@ -59,7 +59,7 @@ def add_arguments(parser) -> None:
                         choices=("d_com", "d_des"),
                         help="command signal of a run (default d_com, the actuator command)")
     parser.add_argument("--actuator", default=None,
-                        help="only this actuator (run) or the CSV series label")
+                        help="only this actuator (run) or the CSV series label (default: all)")
     parser.add_argument("--columns", default=",".join(CSV_COLUMNS), metavar="T,C,R",
                         help="CSV columns of time (s), command (m), response (m) "
                              f"(default {','.join(CSV_COLUMNS)})")
@@ -67,10 +67,13 @@ def add_arguments(parser) -> None:
                         help="linear between peaks: amplitude error (section 4.3, default) "
                              "or amplitude factor (Eq. 4.1; exact for a constant factor)")
     parser.add_argument("--centre", default="start", metavar="M|start|mean",
-                        help="displacement about which the amplitude factor is measured")
+                        help="displacement (m) about which the amplitude factor is measured "
+                             "(default start: the command's first value)")
     parser.add_argument("--lowpass-hz", type=float, default=None, metavar="HZ",
-                        help="zero-phase low-pass of both signals first (noisy measurements)")
-    parser.add_argument("--json", default=None, metavar="OUT", help="write the results as JSON")
+                        help="zero-phase low-pass of both signals first, Hz (noisy "
+                             "measurements; default: none)")
+    parser.add_argument("--json", default=None, metavar="OUT",
+                        help="write the results as JSON (default: print only)")
 
 
 #: (title, width, format) of the printed table.

@@ -26,12 +26,14 @@ def add_arguments(p) -> None:
     p.add_argument("--out", default=None,
                    help="overlay report (folder mode; default compare.html)")
     p.add_argument("--over", action="append", default=[], metavar="KEY=V1,V2,...",
-                   help="values to compare (repeatable: cartesian product)")
+                   help="values to compare, in the key's unit (repeatable: cartesian product; "
+                        "required with a scenario)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override common to every run of the set")
+                   help="override common to every run of the set (repeatable; default: none)")
     p.add_argument("--out-dir", default=None,
                    help="set folder (default runs/compare-<scenario>-<UTC timestamp>)")
-    p.add_argument("--workers", type=int, default=None, help="Dask worker processes")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="Dask worker processes (default: one per core)")
     p.add_argument("--reference", default=None, metavar="DIR",
                    help="run folder giving the Eq. 5.10 denominators (default: the set's "
                    "poly3/constant run)")

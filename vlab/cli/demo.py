@@ -30,9 +30,11 @@ def add_arguments(p) -> None:
     p.add_argument("--out", default=None,
                    help="output folder (default runs/demo-<name>-<UTC timestamp>)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override applied to every run (e.g. duration_s=6)")
+                   help="override applied to every run, e.g. duration_s=6 (repeatable; "
+                        "default: none)")
     p.add_argument("--record-rate", type=float, default=None, metavar="HZ",
-                   help="decimate the recordings")
+                   help="decimate the recordings to about HZ samples per second (default: "
+                        "every sub-step)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
 
 

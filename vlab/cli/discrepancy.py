@@ -20,12 +20,14 @@ HELP = "find the effects missing from the twin, from a lab record (docs/discrepa
 
 def add_arguments(parser) -> None:
     """``--scenario``, ``--measured``, ``--out``, ``--max-effects``."""
-    parser.add_argument("--scenario", required=True, help="scenario naming the nominal twin")
+    parser.add_argument("--scenario", required=True,
+                        help="scenario naming the nominal twin (required; e.g. discrepancy-rig)")
     parser.add_argument("--measured", required=True, metavar="CSV|EXAMPLE",
                         help="lab CSV (t, act1_disp, ...; SI units, comma-separated), or a "
-                             "shipped example: example_none, example_coulomb, example_gap")
+                             "shipped example: example_none, example_coulomb, example_gap "
+                             "(required)")
     parser.add_argument("--out", required=True, metavar="DIR",
-                        help="output folder, absent or empty")
+                        help="output folder, absent or empty (required)")
     parser.add_argument("--force", action="store_true",
                         help="replace a non-empty --out folder (default: refuse)")
     parser.add_argument("--max-effects", type=int, default=None, metavar="N",
@@ -46,7 +48,11 @@ def handle(args) -> int:
     with staged_folder(args.out, force=args.force) as tmp:  # the three files, or none
         findings = run_discrepancy(scenario, measured, tmp, args.max_effects,
                                    log=lambda m: print(m, file=sys.stderr))
+    from vlab.discrepancy.report import gap_sentence
+
     print(f"gap {findings['gap_before']:.3f} -> {findings['gap_after']:.3f}")
+    if gap_sentence(findings):
+        print(gap_sentence(findings))
     if not findings["effects"]:
         print("no missing effect")
     for e in findings["effects"]:

@@ -28,9 +28,9 @@ def add_arguments(p) -> None:
     p.add_argument("scenario", nargs="?", default=None,
                    help="scenario name (scenarios/<name>.toml) or TOML path")
     p.add_argument("--param", action="append", default=[], metavar="KEY",
-                   help="numeric scenario key to sweep (twice: a 2-D map)")
+                   help="numeric scenario key to sweep (required; twice: a 2-D map)")
     p.add_argument("--range", dest="ranges", action="append", default=[], metavar="LO:HI",
-                   help="range of the key, in its own unit (one per --param)")
+                   help="range of the key, in its own unit (required, one per --param)")
     p.add_argument("--tol", default=None, metavar="X",
                    help="bracket width to stop at (key's unit; default 2 %% of the range)")
     p.add_argument("--crit-bound", default=None, metavar="PCT",
@@ -38,9 +38,11 @@ def add_arguments(p) -> None:
                    "unstable for critical_error (default 10)")
     p.add_argument("--points", default="10,10", metavar="N1,N2",
                    help="grid of a 2-D map (default 10,10)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario key, VALUE in the key's own unit (repeatable; "
+                        "default: none)")
     p.add_argument("--duration", default=None, metavar="S",
-                   help="duration_s of every run (s)")
+                   help="duration_s of every run, s (default: the scenario's)")
     p.add_argument("--out", default=None, help="output folder (default runs/margins-<scenario>-"
                    "<UTC timestamp>)")
     p.add_argument("--force", action="store_true",
@@ -48,7 +50,8 @@ def add_arguments(p) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="running Dask scheduler (tcp://host:port), or synchronous (in this "
                    "process); default a local cluster of one process per core")
-    p.add_argument("--workers", default=None, metavar="N", help="local worker processes")
+    p.add_argument("--workers", default=None, metavar="N",
+                   help="local worker processes (default: one per core)")
     p.add_argument("--sensitivity", action="store_true",
                    help="tornado table: the edge with each assumed input perturbed")
     p.add_argument("--no-analytical", action="store_true",

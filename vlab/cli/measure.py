@@ -55,8 +55,10 @@ def add_arguments(parser) -> None:
         p = sub.add_parser(name, help=_HELPS[name], description=_HELPS[name])
         p.add_argument("--config", default=default, help=f"{config_help} (default {default})")
         p.add_argument("--set", dest="overrides", action="append", default=[],
-                       metavar="KEY=VALUE", help="model property or test option (TOML literal)")
-        p.add_argument("--json", default=None, metavar="OUT", help="write the results as JSON")
+                       metavar="KEY=VALUE", help="model property or test option (TOML literal, "
+                                                 "SI unit; repeatable; default: none)")
+        p.add_argument("--json", default=None, metavar="OUT",
+                       help="write the results as JSON (default: print only)")
 
 
 def _fmt(x: float | None) -> str:

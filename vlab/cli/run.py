@@ -33,7 +33,9 @@ INTERRUPTED = 130
 def add_arguments(r) -> None:
     """Options of ``vlab run``."""
     r.add_argument("scenario", help="scenario name (scenarios/<name>.toml) or TOML path")
-    r.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    r.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario key, VALUE in the key's own unit (repeatable; "
+                        "default: none)")
     r.add_argument(
         "--out", default=None, metavar="DIR",
         help="output folder, absent or empty (default: a new runs/<scenario>-<UTC timestamp>)"
@@ -51,7 +53,8 @@ def add_arguments(r) -> None:
     r.add_argument("--viewer", action="store_true",
                    help="spawn the Rerun viewer and stream the run live (file without a display)")
     r.add_argument("--connect", default=None, metavar="URL",
-                   help="stream live to an open Rerun viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
+                   help="stream live to an open Rerun viewer, e.g. "
+                        "rerun+http://127.0.0.1:9876/proxy (default: no live stream)")
 
 
 def handle(args) -> int:
