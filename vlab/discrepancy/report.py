@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vlab.core.numfmt import SIG_DIGITS, fmt_num
 from vlab.core.reference import REFERENCE_CITATION
 from vlab.discrepancy.data import OUTPUTS, Measured
 from vlab.discrepancy.twin import RIG_KEYS, SENSOR_EFFECTS, Twin
@@ -30,26 +31,9 @@ __all__ = ["NO_ROUND", "SIG_DIGITS", "STYLE", "channel_unit", "footer", "gap_sen
            "model_toml", "noise_rows", "params_text", "render_report", "scenario_toml", "sig",
            "write_outputs", "write_texts"]
 
-#: significant digits of the numbers in the report and the model file's comments
-SIG_DIGITS = 4
-
-
 def sig(x, digits: int = SIG_DIGITS) -> str:
-    """``x`` to ``digits`` significant digits (``19.99``, ``0.002412``, ``1.25e+04``).
-
-    Parameters
-    ----------
-    x : float
-    digits : int
-
-    Returns
-    -------
-    str
-    """
-    x = float(x)
-    if not np.isfinite(x):
-        return str(x)
-    return f"{x:.{digits}g}"
+    """``x`` to ``digits`` significant digits (:func:`vlab.core.numfmt.fmt_num`)."""
+    return fmt_num(x, digits)
 
 
 def params_text(params: dict) -> str:

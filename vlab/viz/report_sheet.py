@@ -7,7 +7,8 @@ interlocks, how fast did the simulation run, and what exactly was tested
 (the scenario) with which software (the provenance).  Every number comes
 from ``summary.json`` or the resolved scenario; nothing is recomputed.
 
-* :func:`fmt_num` / :func:`fmt_value` -- numbers to 4 significant digits.
+* :func:`fmt_value` -- any value as text, numbers to 4 significant digits
+  (:func:`vlab.core.numfmt.fmt_num`, re-exported here).
 * :func:`verdict_html` -- the green "completed" or red "aborted" banner.
 * :func:`headline_html` -- the headline numbers with units and meanings.
 * :func:`setup_html` -- the test set-up echoed from the scenario.
@@ -24,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from vlab.core.numfmt import SIG_DIGITS, fmt_num
 from vlab.core.reference import REFERENCE_CITATION, REFERENCE_SHORT
 
 __all__ = [
@@ -40,7 +42,6 @@ __all__ = [
 ]
 
 #: Significant digits of every computed number on the sheet
-SIG_DIGITS = 4
 
 #: CSS of the sheet's parts (added to the report's style sheet)
 SHEET_STYLE = """.verdict{padding:.6em 1em;border-radius:4px;font-size:120%;font-weight:bold;
@@ -76,33 +77,6 @@ def flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
         else:
             out[prefix + k] = v
     return out
-
-
-def fmt_num(x: float, digits: int = SIG_DIGITS) -> str:
-    """A number to ``digits`` significant digits, trailing zeros dropped.
-
-    Positional between 1e-4 and 1e6 (``326.5``, ``12500``, ``0.0005``),
-    exponent notation outside (``1.234e-05``); in the positional range the
-    text equals ``f"{x:.4g}"`` below 1e4.
-
-    Parameters
-    ----------
-    x : float
-    digits : int
-
-    Returns
-    -------
-    str
-    """
-    x = float(x)
-    if not math.isfinite(x):
-        return str(x)
-    if x == 0:
-        return "0"
-    if 1e-4 <= abs(x) < 1e6:
-        return np.format_float_positional(x, precision=digits, unique=False, fractional=False,
-                                          trim="-")
-    return f"{x:.{digits}g}"
 
 
 def fmt_value(v: Any, digits: int = SIG_DIGITS) -> str:
