@@ -102,7 +102,10 @@ def benchmark_summary(sc, result, *, build: Callable[[Any], Any],
         else None  # the same frame and ground motion for every plant draw
     nominal = run_criteria(sc, result, ref)
     rows, aborted = [], []
-    for k in range(1, n + 1):
+    # a completed nominal run with nothing to score (no excitation): the perturbed plants
+    # see the same (absent) excitation, so they are not run
+    draws = range(1, n + 1) if nominal is not None or result.status != "completed" else ()
+    for k in draws:
         sk = Scenario(sc.name, {**sc.values, "numerical.plant_draw": k}, sc.source)
         exp = build(sk)
         res = exp.executive.run(exp.duration_s)
