@@ -36,7 +36,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import butter
 
 from vlab.compensation import _params
 from vlab.compensation._outer import CommandShaper, biquad_step, tick
@@ -108,6 +107,8 @@ class ATSController(CommandShaper):
 
     def _discretise(self, dt: float) -> None:
         self._dt = dt
+        from scipy.signal import butter  # here, not at import: scipy.signal costs 1.3 s
+
         b, a = butter(2, self.filter_hz, fs=1.0 / dt)
         self._b, self._a = b, a
         self._lam = math.exp(-dt / self.window_s)

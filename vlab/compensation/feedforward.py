@@ -41,7 +41,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import cont2discrete
 
 from vlab.compensation import _params
 from vlab.compensation._outer import CommandShaper, biquad_step, tick
@@ -76,6 +75,8 @@ def inverse_model_filter(delay_s: float, gain: float, lowpass_hz: float,
     h = 0.5 * (delay_s + 2.0 / w) if delay_s > 0 else 1.0 / w
     num = np.array([h * h, 2.0 * h, 1.0]) / gain
     den = np.array([1.0 / (w * w), 2.0 / w, 1.0])
+    from scipy.signal import cont2discrete  # here, not at import: scipy.signal costs 1.3 s
+
     b, a, _ = cont2discrete((num, den), dt_s, method="bilinear")
     b = np.ravel(b)
     return b / a[0], np.asarray(a, float) / a[0]

@@ -21,7 +21,6 @@ test C of section 5.3.4 unstable.
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import eval_laguerre
 
 __all__ = ["LaguerreExtrapolator", "LaguerrePredictor", "laguerre_state_space"]
 
@@ -97,6 +96,8 @@ class LaguerreExtrapolator:
     def _weights(self, delay_s, n: int) -> np.ndarray:
         d = np.broadcast_to(np.asarray(delay_s, float), (n,))
         if self._delay_key is None or not np.array_equal(d, self._delay_key):
+            from scipy.special import eval_laguerre  # not at import (vlab run start-up)
+
             self._L = eval_laguerre(self._ks, -self.alpha * d[None, :])
             self._delay_key = d.copy()
         return self._L

@@ -42,7 +42,6 @@ from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from vlab.core.clocks import steps_per_period
 from vlab.core.errors import ParameterError, ScenarioError
@@ -384,6 +383,8 @@ class DSPCalibration:
 
 @cache
 def _spline(x: tuple, y: tuple):
+    from scipy.interpolate import make_interp_spline  # not at import (vlab run start-up)
+
     return make_interp_spline(np.asarray(x, float), np.asarray(y, float), k=1)
 
 
