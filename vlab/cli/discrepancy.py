@@ -37,15 +37,14 @@ def add_arguments(parser) -> None:
 
 def handle(args) -> int:
     """Run the workflow; print the findings; exit 0 (2 on bad input)."""
-    from vlab.core.outdir import check_out_folder, staged_folder
+    from vlab.core.outdir import staged_folder
     from vlab.discrepancy.data import resolve_measured
     from vlab.discrepancy.twins import run_discrepancy
     from vlab.scenarios.loader import load_scenario
 
     scenario = load_scenario(args.scenario)
     measured = resolve_measured(args.measured)
-    check_out_folder(args.out, force=args.force)
-    with staged_folder(args.out, force=args.force) as tmp:  # the three files, or none
+    with staged_folder(args.out, force=args.force) as tmp:  # checked first; all three files or none
         findings = run_discrepancy(scenario, measured, tmp, args.max_effects,
                                    log=lambda m: print(m, file=sys.stderr))
     from vlab.discrepancy.report import gap_sentence

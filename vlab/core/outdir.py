@@ -21,8 +21,13 @@ from vlab.core.errors import ScenarioError
 __all__ = ["check_out_folder", "movable", "staged_folder"]
 
 
-#: characters the hidden temporary sibling adds to a folder's name (``.NAME.partial-<12 hex>``)
-_TEMP_EXTRA = len(".") + len(".partial-") + 12
+def _sibling(folder: Path, kind: str) -> Path:
+    """A hidden, unique sibling of ``folder``: ``.NAME.<kind>-<12 hex>``."""
+    return folder.parent / f".{folder.name}.{kind}-{uuid.uuid4().hex[:12]}"
+
+
+#: characters the hidden temporary sibling adds to a folder's name
+_TEMP_EXTRA = len(_sibling(Path("x"), "partial").name) - len("x")
 
 
 def _name_max(where: Path) -> int:
@@ -112,23 +117,20 @@ def staged_folder(folder: str | Path, *, force: bool = False,
     Raises
     ------
     ScenarioError
-        ``--out`` when ``folder`` is a file, or non-empty without ``force``.
+        ``--out`` for a folder :func:`check_out_folder` refuses (a file, non-empty
+        without ``force``, ...).
     """
-    folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise ScenarioError("--out", str(folder), "is a file, not a folder")
+    folder = check_out_folder(folder, force=force)
     full = folder.is_dir() and any(folder.iterdir())
-    if full and not force:
-        raise ScenarioError("--out", str(folder), "not empty (use --force to replace it)")
     folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = folder.parent / f".{folder.name}.partial-{uuid.uuid4().hex[:12]}"
+    tmp = _sibling(folder, "partial")
     tmp.mkdir()
     try:
         for name in keep if full else ():
             if (folder / name).is_dir():
                 shutil.copytree(folder / name, tmp / name, symlinks=True)
         yield tmp
-        old = folder.parent / f".{folder.name}.old-{uuid.uuid4().hex[:12]}"
+        old = _sibling(folder, "old")
         if folder.exists():
             os.replace(folder, old)
         os.replace(tmp, folder)

@@ -167,13 +167,13 @@ def _check_bounds(key: str, value: Any) -> None:
     if k.used_by or (k.info.lo is None and k.info.hi is None):
         return
     items = value if isinstance(value, list) else [value]
+    info = dataclasses.replace(k.info, types=(int, float))
     for item in items:
         if isinstance(item, list):
             _check_bounds(key, item)
             continue
         if isinstance(item, bool) or not isinstance(item, (int, float)):
             continue
-        info = dataclasses.replace(k.info, types=(int, float))
         with renamed({info.name: key}):
             check_value(info, float(item))
 
